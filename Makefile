@@ -1,0 +1,27 @@
+# Two commands for a fresh machine: `make demo` (the main job) and `make test` (the suite).
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+OUT ?= out
+
+.PHONY: demo test lint bench clean
+
+$(PY):
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --upgrade pip
+
+demo: $(PY)
+	$(PY) -m pip install -e .
+	$(VENV)/bin/vibrocapsule simulate --preset case1 --frequency 9 --amplitude 0.2826 --duty 0.2 --plot $(OUT)/case1_f9_D0.2.png
+
+test: $(PY)
+	$(PY) -m pip install -e ".[test]"
+	$(VENV)/bin/ruff check .
+	$(PY) -m pytest -q
+
+bench: $(PY)
+	$(PY) -m pip install -e ".[test]"
+	$(PY) benchmarks/bench_solvers.py
+
+clean:
+	rm -rf $(VENV) build src/*.egg-info .pytest_cache

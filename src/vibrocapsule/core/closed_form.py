@@ -1,0 +1,235 @@
+"""Closed-form motion of one mode and provable first-crossing search.
+
+In every mode of the capsule the relative coordinate obeys
+``x'' + 2 sigma x' + w2 x = b`` with constants (Section 3.1, Eqs. (6)-(8)
+being piecewise linear). Its solution and every switching function built
+from it have the form
+
+    phi(t) = a0 + a1 t + a2 t^2 + P e^{-sigma t} C(t) + Q e^{-sigma t} S(t)
+
+with ``q = w2 - sigma^2`` and ``C = cos(sqrt(q) t)``, ``S = sin(sqrt(q) t)/sqrt(q)``
+(``cosh``/``sinh`` when ``q < 0``; ``1`` and ``t`` when ``q = 0``). The
+"pure" part ``e^{-sigma t}(P C + Q S)`` maps to the same form under
+differentiation, ``(P, Q) -> (Q - sigma P, -q P - sigma Q)``, and its zeros are
+known in closed form. Differentiating ``phi`` (degree ``d`` polynomial part)
+``d + 1`` times leaves a pure function; from its closed-form zeros the zeros of
+each lower derivative are bracketed on intervals where that derivative is
+monotone. The zeros of ``phi'`` split ``phi`` into monotone pieces, so the first
+sign change of ``phi`` is found provably, grazing included.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ._jit import jit
+
+_HALF_PI = 0.5 * math.pi
+_MAX_ROOTS = 32
+
+# 8-point Gauss-Legendre nodes and weights on [-1, 1].
+GL_NODES = np.array(
+    [
+        -0.9602898564975363, -0.7966664774136267, -0.5255324099163290, -0.1834346424956498,
+        0.1834346424956498, 0.5255324099163290, 0.7966664774136267, 0.9602898564975363,
+    ]
+)
+GL_WEIGHTS = np.array(
+    [
+        0.1012285362903763, 0.2223810344533745, 0.3137066458778873, 0.3626837833783620,
+        0.3626837833783620, 0.3137066458778873, 0.2223810344533745, 0.1012285362903763,
+    ]
+)
+
+
+@jit
+def damped_basis(t: float, sigma: float, q: float) -> tuple:
+    """``(e^{-sigma t} C(t), e^{-sigma t} S(t))`` without overflow."""
+    if q > 0.0:
+        w = math.sqrt(q)
+        e = math.exp(-sigma * t)
+        return e * math.cos(w * t), e * math.sin(w * t) / w
+    if q < 0.0:
+        lam = math.sqrt(-q)
+        lt = lam * t
+        if lt < 20.0:
+            e = math.exp(-sigma * t)
+            return e * math.cosh(lt), e * math.sinh(lt) / lam
+        ep = math.exp((lam - sigma) * t)
+        em = math.exp(-(lam + sigma) * t)
+        return 0.5 * (ep + em), 0.5 * (ep - em) / lam
+    e = math.exp(-sigma * t)
+    return e, e * t
+
+
+@jit
+def pure_derivative(P: float, Q: float, sigma: float, q: float) -> tuple:
+    """Coefficients of the derivative of ``e^{-sigma t}(P C + Q S)``."""
+    return Q - sigma * P, -q * P - sigma * Q
+
+
+@jit
+def evaluate(t, a0, a1, a2, P, Q, sigma, q) -> float:
+    """Value of ``phi(t)``."""
+    eC, eS = damped_basis(t, sigma, q)
+    return a0 + t * (a1 + t * a2) + P * eC + Q * eS
+
+
+@jit
+def derivative_coefficients(k, a0, a1, a2, P, Q, sigma, q) -> tuple:
+    """Coefficients of the ``k``-th derivative of ``phi``."""
+    for _ in range(k):
+        a0, a1, a2 = a1, 2.0 * a2, 0.0
+        P, Q = pure_derivative(P, Q, sigma, q)
+    return a0, a1, a2, P, Q
+
+
+@jit
+def pure_zeros(P, Q, sigma, q, lo, hi, out) -> int:
+    """Zeros of ``e^{-sigma t}(P C + Q S)`` in the open interval ``(lo, hi)``.
+
+    Writes them, sorted, into ``out`` and returns their number (at most
+    ``len(out)``; callers keep intervals short enough for this to be ample).
+    """
+    n = 0
+    if P == 0.0 and Q == 0.0:
+        return 0
+    if q > 0.0:
+        w = math.sqrt(q)
+        # P cos(wt) + (Q/w) sin(wt) = R cos(wt - theta); zeros at wt = theta + pi/2 + k pi
+        theta = math.atan2(Q / w, P)
+        k = math.ceil((w * lo - theta - _HALF_PI) / math.pi)
+        while n < out.shape[0]:
+            t = (theta + _HALF_PI + k * math.pi) / w
+            if t >= hi:
+                break
+            if t > lo:
+                out[n] = t
+                n += 1
+            k += 1
+        return n
+    if q < 0.0:
+        if Q == 0.0:
+            return 0
+        lam = math.sqrt(-q)
+        r = -P * lam / Q
+        if 0.0 < r < 1.0:
+            t = math.atanh(r) / lam
+            if lo < t < hi:
+                out[0] = t
+                return 1
+        return 0
+    if Q == 0.0:
+        return 0
+    t = -P / Q
+    if lo < t < hi:
+        out[0] = t
+        return 1
+    return 0
+
+
+@jit
+def bracketed_root(a, b, fa, fb, a0, a1, a2, P, Q, sigma, q) -> float:
+    """Root of ``phi`` in ``[a, b]`` where ``phi`` is monotone and ``fa*fb < 0``.
+
+    Illinois (modified regula falsi) with bisection safeguard, to machine
+    precision in ``t``.
+    """
+    side = 0
+    c = 0.5 * (a + b)
+    for _ in range(200):
+        if fa == fb:
+            c = 0.5 * (a + b)
+        else:
+            c = (a * fb - b * fa) / (fb - fa)
+        if not (a < c < b):
+            c = 0.5 * (a + b)
+        fc = evaluate(c, a0, a1, a2, P, Q, sigma, q)
+        if fc == 0.0:
+            return c
+        if (fc > 0.0) == (fa > 0.0):
+            a, fa = c, fc
+            if side == -1:
+                fb *= 0.5
+            side = -1
+        else:
+            b, fb = c, fc
+            if side == 1:
+                fa *= 0.5
+            side = 1
+        if b - a <= 4e-16 * max(abs(a), abs(b)) + 1e-300:
+            break
+    # return the end on the violated (negative) side of zero so that the state is
+    # consistently at or just past the switching surface
+    return b if fb <= 0.0 else a
+
+
+@jit
+def monotone_breakpoints(a0, a1, a2, P, Q, sigma, q, lo, hi, out, work) -> int:
+    """Sorted interior points of ``(lo, hi)`` splitting ``phi`` into monotone pieces.
+
+    These are the zeros of ``phi'`` found from the closed-form zeros of the
+    first pure derivative, bracketing each intermediate derivative on
+    intervals where it is monotone.
+    """
+    deg = 2 if a2 != 0.0 else (1 if a1 != 0.0 else 0)
+    # the (deg + 1)-th derivative is pure: its zeros are closed form
+    b0, b1, b2, bP, bQ = derivative_coefficients(deg + 1, a0, a1, a2, P, Q, sigma, q)
+    n = pure_zeros(bP, bQ, sigma, q, lo, hi, out)
+    for k in range(deg, 0, -1):
+        # zeros of the k-th derivative; it is monotone between consecutive points of `out`
+        c0, c1, c2, cP, cQ = derivative_coefficients(k, a0, a1, a2, P, Q, sigma, q)
+        m = 0
+        left = lo
+        fl = evaluate(left, c0, c1, c2, cP, cQ, sigma, q)
+        for i in range(n + 1):
+            right = out[i] if i < n else hi
+            fr = evaluate(right, c0, c1, c2, cP, cQ, sigma, q)
+            if fl == 0.0 and left > lo and m < work.shape[0]:
+                if m == 0 or work[m - 1] < left:
+                    work[m] = left
+                    m += 1
+            if (fl < 0.0 < fr) or (fr < 0.0 < fl):
+                if m < work.shape[0]:
+                    work[m] = bracketed_root(left, right, fl, fr, c0, c1, c2, cP, cQ, sigma, q)
+                    m += 1
+            left, fl = right, fr
+        for i in range(m):
+            out[i] = work[i]
+        n = m
+    return n
+
+
+@jit
+def first_crossing(a0, a1, a2, P, Q, sigma, q, lo, hi, at_start, tol, out, work) -> float:
+    """First time in ``[lo, hi]`` at which ``phi`` crosses from >= 0 to < 0.
+
+    ``phi >= 0`` is the region where the current mode is valid. Returns -1 if
+    ``phi`` stays valid on ``[lo, hi]``.
+
+    At the start of a segment (``at_start``) the state lies on the switching
+    surface of the event that began it, up to rounding. A first monotone piece
+    that dips below zero by no more than ``tol`` is then rounding, not an event;
+    one that dips further is an immediate event at ``lo`` (the vector field
+    points out of the mode, e.g. a tangent contact).
+    """
+    nb = monotone_breakpoints(a0, a1, a2, P, Q, sigma, q, lo, hi, out, work)
+    a = lo
+    fa = evaluate(a, a0, a1, a2, P, Q, sigma, q)
+    for i in range(nb + 1):
+        b = out[i] if i < nb else hi
+        fb = evaluate(b, a0, a1, a2, P, Q, sigma, q)
+        if fb < 0.0 and fb < fa:
+            if i == 0 and at_start and fa <= tol:
+                if fb < -tol:
+                    if fa > 0.0:
+                        return bracketed_root(a, b, fa, fb, a0, a1, a2, P, Q, sigma, q)
+                    return a
+            elif fa > 0.0:
+                return bracketed_root(a, b, fa, fb, a0, a1, a2, P, Q, sigma, q)
+            else:
+                return a
+        a, fa = b, fb
+    return -1.0

@@ -1,0 +1,71 @@
+"""Integer codes shared by the kernels and the layer above.
+
+Parameter-array layout, status codes, event kinds and the layout of the
+summary array returned by the solvers. numba freezes module globals at
+compile time, so these are plain ints.
+"""
+
+from __future__ import annotations
+
+# ---- packed parameter array (order of CapsuleParameters.field_names())
+I_MC, I_MM, I_MU, I_G1, I_G2, I_G3, I_K1, I_K2, I_K3, I_C, I_KI, I_RS, I_G = range(13)
+N_PARAMS = 13
+
+# ---- status codes
+STATUS_OK = 0
+STATUS_EVENT_BUDGET = 1
+STATUS_ZENO = 2
+STATUS_NONFINITE = 3
+STATUS_ROOT_FAILURE = 4
+
+STATUS_MESSAGES = {
+    STATUS_OK: "the simulation reached its end time",
+    STATUS_EVENT_BUDGET: "the event budget was exhausted before the end time",
+    STATUS_ZENO: "Zeno behaviour: too many events without time advancing",
+    STATUS_NONFINITE: "the state became non-finite",
+    STATUS_ROOT_FAILURE: "an event could not be located",
+}
+
+# ---- event kinds (mode switches)
+EV_PWM_ON = 1
+EV_PWM_OFF = 2
+EV_FORWARD_ENTER = 3
+EV_FORWARD_EXIT = 4
+EV_BACKWARD_ENTER = 5
+EV_BACKWARD_EXIT = 6
+EV_STICK = 7  # sliding capsule's velocity reached zero and it sticks
+EV_SLIP_FORWARD = 8  # stuck capsule starts to slide forward (|F_i| reached P_f, F_i < 0)
+EV_SLIP_BACKWARD = 9  # stuck capsule starts to slide backward (F_i reached +P_f)
+EV_REVERSE = 10  # sliding capsule's velocity reached zero and it slides the other way
+
+EVENT_NAMES = {
+    EV_PWM_ON: "pwm_on",
+    EV_PWM_OFF: "pwm_off",
+    EV_FORWARD_ENTER: "forward_enter",
+    EV_FORWARD_EXIT: "forward_exit",
+    EV_BACKWARD_ENTER: "backward_enter",
+    EV_BACKWARD_EXIT: "backward_exit",
+    EV_STICK: "stick",
+    EV_SLIP_FORWARD: "slip_forward",
+    EV_SLIP_BACKWARD: "slip_backward",
+    EV_REVERSE: "reverse",
+}
+
+# ---- summary array layout (window quantities unless stated)
+S_T_END = 0  # time reached [s]
+S_XC_WINDOW_START = 1  # X_c at N_0 T [m]
+S_XC_WINDOW_END = 2  # X_c at (N_0 + N_a) T [m]
+S_FORWARD_IMPACTS = 3  # entries into X_r >= G_2 in the window
+S_BACKWARD_IMPACTS = 4  # entries into X_r <= -G_3 in the window
+S_STUCK_TIME = 5  # time spent stuck in the window [s]
+S_WORK_EXCITATION = 6  # integral of F_e V_r dt [J]
+S_DAMPING_LOSS = 7  # integral of c V_r^2 dt [J]
+S_FRICTION_LOSS = 8  # integral of P_f |V_c| dt [J]
+S_ENERGY_START = 9  # kinetic + spring energy at N_0 T [J]
+S_ENERGY_END = 10  # kinetic + spring energy at the end [J]
+S_ON_TIME = 11  # time with F_e = P_d in the window [s]
+S_STICK_PHASES = 12  # entries into the stuck state in the window
+S_EVENTS = 13  # total number of events over the run
+S_KINETIC_START = 14
+S_KINETIC_END = 15
+N_SUMMARY = 16

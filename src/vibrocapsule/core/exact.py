@@ -1,0 +1,537 @@
+"""Event-driven exact solver of Eqs. (5)-(8): analytic between events.
+
+A mode is the triple (PWM on/off, contact zone -1/0/+1, capsule stuck 0 /
+sliding +1 / -1). In each mode the relative coordinate ``X_r`` obeys a linear
+damped oscillator with constant forcing (:mod:`.closed_form`):
+
+* stuck (``V_c = 0``): ``M_m X_r'' = F_i`` with ``F_i = F_e + F_off - K X_r - c V_r``;
+* sliding with ``s = sign(V_c)``: ``F_f = -s P_f``, so
+  ``X_r'' = F_i / m + s P_f / M_c`` with ``m = M_m M_c / (M_m + M_c)``, and the total
+  momentum ``p = M_m V_m + M_c V_c`` decreases linearly, ``p(t) = p_0 - s P_f t``,
+  which gives ``V_c = (p - M_m V_r) / (M_m + M_c)`` in closed form.
+
+Switching functions (each ``>= 0`` while the mode is valid) are located with
+:func:`.closed_form.first_crossing`. Boundary conventions:
+
+* the surfaces ``X_r = G_2`` and ``X_r = -G_3`` belong to the free zone unless
+  the motion enters the constraint (sign of ``V_r``, then of ``A_r``, which is
+  continuous there because the constraint force vanishes on the surface);
+* a capsule with ``V_c = 0`` sticks when ``|F_i| <= P_f`` (equality sticks) and
+  otherwise slides in the direction of ``-F_i``;
+* a stuck capsule whose ``|F_i|`` only touches ``P_f`` stays stuck.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ._jit import jit
+from .closed_form import (
+    _MAX_ROOTS,
+    GL_NODES,
+    GL_WEIGHTS,
+    damped_basis,
+    first_crossing,
+    pure_derivative,
+)
+from .codes import (
+    EV_BACKWARD_ENTER,
+    EV_BACKWARD_EXIT,
+    EV_FORWARD_ENTER,
+    EV_FORWARD_EXIT,
+    EV_PWM_OFF,
+    EV_PWM_ON,
+    EV_REVERSE,
+    EV_SLIP_BACKWARD,
+    EV_SLIP_FORWARD,
+    EV_STICK,
+    I_C,
+    I_G2,
+    I_G3,
+    I_MC,
+    I_MM,
+    N_SUMMARY,
+    S_BACKWARD_IMPACTS,
+    S_DAMPING_LOSS,
+    S_ENERGY_END,
+    S_ENERGY_START,
+    S_EVENTS,
+    S_FORWARD_IMPACTS,
+    S_FRICTION_LOSS,
+    S_KINETIC_END,
+    S_KINETIC_START,
+    S_ON_TIME,
+    S_STICK_PHASES,
+    S_STUCK_TIME,
+    S_T_END,
+    S_WORK_EXCITATION,
+    S_XC_WINDOW_END,
+    S_XC_WINDOW_START,
+    STATUS_EVENT_BUDGET,
+    STATUS_NONFINITE,
+    STATUS_OK,
+    STATUS_ZENO,
+)
+from .forces import (
+    interaction_force_in_zone,
+    kinetic_energy,
+    spring_energy,
+    static_friction,
+    zone_stiffness_offset,
+)
+
+_NO_EVENT = 0
+_EDGE = -1
+_MAX_ZERO_LENGTH_EVENTS = 32
+
+
+@jit
+def initial_zone(x_r, v_r, a_r, G_2, G_3) -> int:
+    """Contact zone of a state, resolving states on a boundary by the motion."""
+    if x_r > G_2:
+        return 1
+    if x_r < -G_3:
+        return -1
+    if x_r == G_2 and (v_r > 0.0 or (v_r == 0.0 and a_r > 0.0)):
+        return 1
+    if x_r == -G_3 and (v_r < 0.0 or (v_r == 0.0 and a_r < 0.0)):
+        return -1
+    return 0
+
+
+@jit
+def friction_mode_at_rest(F_i, P_f) -> int:
+    """Mode of a capsule with ``V_c = 0`` (Eq. (7)): 0 stuck, else ``-sign(F_i)``."""
+    if abs(F_i) <= P_f:
+        return 0
+    return -1 if F_i > 0.0 else 1
+
+
+@jit
+def _mode_coefficients(p, F_e, zone, slip, P_f, x0, v0):
+    """Closed-form coefficients of ``X_r(t)`` in one mode.
+
+    Returns ``(K, F0, m, sigma, q, a0, a1, a2, P, Q)`` with
+    ``X_r(t) = a0 + a1 t + a2 t^2 + e^{-sigma t}(P C + Q S)``.
+    """
+    K, F_off = zone_stiffness_offset(zone, p)
+    F0 = F_e + F_off
+    if slip == 0:
+        m = p[I_MM]
+        b = F0 / m
+    else:
+        m = p[I_MM] * p[I_MC] / (p[I_MM] + p[I_MC])
+        b = F0 / m + slip * P_f / p[I_MC]
+    a = p[I_C] / m
+    w2 = K / m
+    sigma = 0.5 * a
+    q = w2 - sigma * sigma
+    if w2 > 0.0:
+        xe = b / w2
+        a0, a1, a2 = xe, 0.0, 0.0
+        P = x0 - xe
+        Q = v0 + sigma * P
+    elif a > 0.0:
+        vinf = b / a
+        a0, a1, a2 = 0.0, vinf, 0.0
+        P = x0
+        Q = (v0 - vinf) + sigma * x0
+    else:
+        a0, a1, a2 = 0.0, 0.0, 0.5 * b
+        P = x0
+        Q = v0
+    return K, F0, m, sigma, q, a0, a1, a2, P, Q
+
+
+@jit
+def _relative_state(t, sigma, q, a0, a1, a2, P, Q, Pv, Qv):
+    eC, eS = damped_basis(t, sigma, q)
+    x = a0 + t * (a1 + t * a2) + P * eC + Q * eS
+    v = a1 + 2.0 * a2 * t + Pv * eC + Qv * eS
+    return x, v
+
+
+@jit
+def _damping_integral(tau, c, sigma, q, a0, a1, a2, P, Q, Pv, Qv) -> float:
+    """``c * int_0^tau V_r^2 dt`` by composite 8-point Gauss-Legendre."""
+    if tau <= 0.0 or c == 0.0:
+        return 0.0
+    n = 1.0
+    if q > 0.0:
+        n += tau * math.sqrt(q) / (0.25 * math.pi)
+    elif q < 0.0:
+        n += tau * (math.sqrt(-q) + sigma)
+    n += tau * sigma
+    n_sub = int(min(n, 100000.0))
+    h = tau / n_sub
+    total = 0.0
+    for j in range(n_sub):
+        mid = (j + 0.5) * h
+        for k in range(8):
+            tt = mid + 0.5 * h * GL_NODES[k]
+            _, v = _relative_state(tt, sigma, q, a0, a1, a2, P, Q, Pv, Qv)
+            total += GL_WEIGHTS[k] * v * v
+    return c * total * 0.5 * h
+
+
+@jit
+def _edge_time(e, T, D):
+    """Time of PWM edge number ``e``: even edges switch on at ``(e/2) T``, odd off."""
+    n = e // 2
+    if e % 2 == 0:
+        return n * T
+    return (n + D) * T
+
+
+@jit
+def run_exact(
+    p,
+    P_d,
+    f,
+    D,
+    state0,
+    n_transient,
+    n_window,
+    t_out,
+    dense,
+    ev_time,
+    ev_kind,
+    ev_state,
+    strobe,
+    max_events,
+):
+    """Integrate Eqs. (5)-(8) exactly from ``t = 0`` to ``(n_transient + n_window) T``.
+
+    Parameters
+    ----------
+    p : ndarray, shape (13,)
+        Packed :class:`~vibrocapsule.parameters.CapsuleParameters`. [SI]
+    P_d, f, D : float
+        PWM amplitude [N], frequency [Hz] and duty cycle, Eq. (5).
+    state0 : ndarray, shape (4,)
+        ``(X_m, X_c, V_m, V_c)`` at ``t = 0``. [m, m, m/s, m/s]
+    n_transient, n_window : int
+        ``N_0`` and ``N_a`` of Section 2.3.
+    t_out : ndarray, shape (n,)
+        Sorted output times in ``[0, (N_0 + N_a) T]``. [s]
+    dense : ndarray, shape (n, 7)
+        Filled with ``X_m, X_c, V_m, V_c, A_m, A_c, F_e`` at ``t_out``.
+    ev_time, ev_kind, ev_state : ndarray
+        Event log buffers (length ``L``; ``ev_state`` is ``(L, 4)``); events past
+        ``L`` are counted but not stored.
+    strobe : ndarray, shape (N_0 + N_a + 1, 4)
+        Filled with the state at every ``t = N T``.
+    max_events : int
+        Event budget; exceeding it ends the run with ``STATUS_EVENT_BUDGET``.
+
+    Returns
+    -------
+    status : int
+        A ``STATUS_*`` code of :mod:`.codes`.
+    n_logged : int
+        Number of events stored in the log buffers.
+    summary : ndarray, shape (N_SUMMARY,)
+        Window quantities, laid out as the ``S_*`` indices of :mod:`.codes`.
+    state : ndarray, shape (4,)
+        The state at the time reached.
+    """
+    summary = np.zeros(N_SUMMARY)
+    T = 1.0 / f
+    G_2 = p[I_G2]
+    G_3 = p[I_G3]
+    M_m = p[I_MM]
+    M_c = p[I_MC]
+    M = M_m + M_c
+    c = p[I_C]
+    P_f = static_friction(p)
+    n_total = n_transient + n_window
+    e_last = 2 * n_total  # the edge at (N_0 + N_a) T
+    log_cap = ev_time.shape[0]
+    out = np.empty(_MAX_ROOTS)
+    work = np.empty(_MAX_ROOTS)
+
+    xm0, xc, vm0, vc = state0[0], state0[1], state0[2], state0[3]
+    x = xm0 - xc
+    v = vm0 - vc
+    t = 0.0
+    pwm_on = True
+    F_e = P_d
+    # initial modes
+    K, F_off = zone_stiffness_offset(0, p)
+    F_i = F_e + F_off - K * x - c * v
+    if vc > 0.0:
+        slip = 1
+    elif vc < 0.0:
+        slip = -1
+    else:
+        slip = friction_mode_at_rest(F_i, P_f)
+    a_r = F_i / M_m if slip == 0 else F_i / (M_m * M_c / M) + slip * P_f / M_c
+    zone = initial_zone(x, v, a_r, G_2, G_3)
+    if zone != 0 and slip == 0 and vc == 0.0:
+        F_i = interaction_force_in_zone(zone, x, v, F_e, p)
+        slip = friction_mode_at_rest(F_i, P_f)
+
+    next_edge = 1
+    i_out = 0
+    n_events = 0
+    n_logged = 0
+    zero_run = 0
+    status = STATUS_OK
+    in_window = n_transient == 0
+    if in_window:
+        summary[S_XC_WINDOW_START] = xc
+        summary[S_ENERGY_START] = kinetic_energy(vc + v, vc, p) + spring_energy(x, p)
+        summary[S_KINETIC_START] = kinetic_energy(vc + v, vc, p)
+    strobe[0, 0] = x + xc
+    strobe[0, 1] = xc
+    strobe[0, 2] = v + vc
+    strobe[0, 3] = vc
+    # output times at t = 0 before the loop
+    t_end = n_total * T
+
+    while True:
+        t_edge = _edge_time(next_edge, T, D)
+        h = t_edge - t
+        if h < 0.0:
+            h = 0.0
+        K, F0, m, sigma, q, a0, a1, a2, P, Q = _mode_coefficients(p, F_e, zone, slip, P_f, x, v)
+        Pv, Qv = pure_derivative(P, Q, sigma, q)
+        # velocity poly part: (a1, 2 a2, 0); V_r(t) = a1 + 2 a2 t + e^{-st}(Pv C + Qv S)
+        p0 = M_m * v + M * vc  # total momentum
+        # ---- event search, chunked so that each chunk holds few oscillations
+        if q > 0.0:
+            chunk = math.pi / math.sqrt(q)
+        else:
+            chunk = h + 1.0
+        tau_event = h
+        kind = _EDGE
+        lo = 0.0
+        while lo < h:
+            hi = min(h, lo + chunk)
+            at_start = lo == 0.0
+            best = -1.0
+            best_kind = _NO_EVENT
+            # contact switching functions: phi = k0 + kx X_r
+            if zone == 0:
+                # forward: G_2 - X_r >= 0
+                tol = 1e-12 * (abs(G_2) + abs(a0) + abs(P) + abs(Q) * h)
+                r = first_crossing(G_2 - a0, -a1, -a2, -P, -Q, sigma, q, lo, hi, at_start,
+                                   tol, out, work)
+                if r >= 0.0 and (best < 0.0 or r < best):
+                    best, best_kind = r, EV_FORWARD_ENTER
+                # backward: X_r + G_3 >= 0
+                tol = 1e-12 * (abs(G_3) + abs(a0) + abs(P) + abs(Q) * h)
+                r = first_crossing(a0 + G_3, a1, a2, P, Q, sigma, q, lo, hi, at_start,
+                                   tol, out, work)
+                if r >= 0.0 and (best < 0.0 or r < best):
+                    best, best_kind = r, EV_BACKWARD_ENTER
+            elif zone == 1:
+                tol = 1e-12 * (abs(G_2) + abs(a0) + abs(P) + abs(Q) * h)
+                r = first_crossing(a0 - G_2, a1, a2, P, Q, sigma, q, lo, hi, at_start,
+                                   tol, out, work)
+                if r >= 0.0 and (best < 0.0 or r < best):
+                    best, best_kind = r, EV_FORWARD_EXIT
+            else:
+                tol = 1e-12 * (abs(G_3) + abs(a0) + abs(P) + abs(Q) * h)
+                r = first_crossing(-G_3 - a0, -a1, -a2, -P, -Q, sigma, q, lo, hi, at_start,
+                                   tol, out, work)
+                if r >= 0.0 and (best < 0.0 or r < best):
+                    best, best_kind = r, EV_BACKWARD_EXIT
+            if slip == 0:
+                # F_i = F0 - K X_r - c V_r; valid while -P_f <= F_i <= P_f
+                f0 = F0 - K * a0 - c * a1
+                f1 = -K * a1 - 2.0 * c * a2
+                f2 = -K * a2
+                fP = -K * P - c * Pv
+                fQ = -K * Q - c * Qv
+                tol = 1e-12 * (P_f + abs(F0) + abs(K * a0) + abs(fP) + abs(fQ) * h)
+                # P_f - F_i >= 0: F_i reaching +P_f pushes the capsule backward
+                r = first_crossing(P_f - f0, -f1, -f2, -fP, -fQ, sigma, q, lo, hi, at_start,
+                                   tol, out, work)
+                if r >= 0.0 and (best < 0.0 or r < best):
+                    best, best_kind = r, EV_SLIP_BACKWARD
+                r = first_crossing(P_f + f0, f1, f2, fP, fQ, sigma, q, lo, hi, at_start,
+                                   tol, out, work)
+                if r >= 0.0 and (best < 0.0 or r < best):
+                    best, best_kind = r, EV_SLIP_FORWARD
+            else:
+                # s V_c = s (p0 - s P_f t - M_m V_r) / M >= 0
+                s = float(slip)
+                g0 = s * (p0 - M_m * a1) / M
+                g1 = (-P_f - s * M_m * 2.0 * a2) / M
+                gP = -s * M_m * Pv / M
+                gQ = -s * M_m * Qv / M
+                tol = 1e-12 * (abs(p0) / M + abs(M_m * a1) / M + P_f * h / M + abs(gP)
+                               + abs(gQ) * h)
+                r = first_crossing(g0, g1, 0.0, gP, gQ, sigma, q, lo, hi, at_start,
+                                   tol, out, work)
+                if r >= 0.0 and (best < 0.0 or r < best):
+                    best, best_kind = r, EV_STICK
+            if best >= 0.0:
+                tau_event = best
+                kind = best_kind
+                break
+            lo = hi
+        if kind != _EDGE and tau_event >= h:
+            tau_event = h
+            kind = _EDGE
+        tau = tau_event
+
+        # ---- dense output on (t, t + tau]
+        t_next = t_edge if kind == _EDGE else t + tau
+        while i_out < t_out.shape[0] and t_out[i_out] <= t_next:
+            tt = t_out[i_out] - t
+            if tt < 0.0:
+                tt = 0.0
+            xo, vo = _relative_state(tt, sigma, q, a0, a1, a2, P, Q, Pv, Qv)
+            Fio = F0 - K * xo - c * vo
+            if slip == 0:
+                vco = 0.0
+                xco = xc
+                aco = 0.0
+            else:
+                vco = (p0 - slip * P_f * tt - M_m * vo) / M
+                xco = xc + (p0 * tt - 0.5 * slip * P_f * tt * tt - M_m * (xo - x)) / M
+                aco = (-Fio - slip * P_f) / M_c
+            dense[i_out, 0] = xo + xco
+            dense[i_out, 1] = xco
+            dense[i_out, 2] = vo + vco
+            dense[i_out, 3] = vco
+            dense[i_out, 4] = Fio / M_m
+            dense[i_out, 5] = aco
+            dense[i_out, 6] = F_e
+            i_out += 1
+
+        # ---- window accumulators for this segment
+        xn, vn = _relative_state(tau, sigma, q, a0, a1, a2, P, Q, Pv, Qv)
+        if slip == 0:
+            vcn = 0.0
+            xcn = xc
+        else:
+            vcn = (p0 - slip * P_f * tau - M_m * vn) / M
+            xcn = xc + (p0 * tau - 0.5 * slip * P_f * tau * tau - M_m * (xn - x)) / M
+        if in_window:
+            summary[S_WORK_EXCITATION] += F_e * (xn - x)
+            summary[S_DAMPING_LOSS] += _damping_integral(tau, c, sigma, q, a0, a1, a2, P, Q,
+                                                         Pv, Qv)
+            if slip != 0:
+                summary[S_FRICTION_LOSS] += P_f * abs(xcn - xc)
+            else:
+                summary[S_STUCK_TIME] += tau
+            if pwm_on:
+                summary[S_ON_TIME] += tau
+        x, v, xc, vc = xn, vn, xcn, vcn
+        if slip == 0:
+            vc = 0.0
+        t = t_next
+        if not (math.isfinite(x) and math.isfinite(v) and math.isfinite(xc)
+                and math.isfinite(vc)):
+            status = STATUS_NONFINITE
+            break
+
+        # ---- apply the event
+        slip_started = 0
+        if kind == _EDGE:
+            e = next_edge
+            next_edge += 1
+            if e % 2 == 0:
+                pwm_on = True
+                F_e = P_d
+                ev = EV_PWM_ON
+                n_per = e // 2
+                strobe[n_per, 0] = x + xc
+                strobe[n_per, 1] = xc
+                strobe[n_per, 2] = v + vc
+                strobe[n_per, 3] = vc
+                if n_per == n_transient and not in_window:
+                    in_window = True
+                    summary[S_XC_WINDOW_START] = xc
+                    summary[S_ENERGY_START] = kinetic_energy(vc + v, vc, p) + spring_energy(x, p)
+                    summary[S_KINETIC_START] = kinetic_energy(vc + v, vc, p)
+            else:
+                pwm_on = False
+                F_e = 0.0
+                ev = EV_PWM_OFF
+            if slip == 0:
+                F_i = interaction_force_in_zone(zone, x, v, F_e, p)
+                slip = friction_mode_at_rest(F_i, P_f)
+                if slip != 0:
+                    # the jump of F_e unsticks the capsule: logged after the edge
+                    slip_started = slip
+            zero_run = 0
+        else:
+            if tau == 0.0:
+                zero_run += 1
+            else:
+                zero_run = 0
+            ev = kind
+            if kind == EV_FORWARD_ENTER:
+                zone = 1
+            elif kind == EV_FORWARD_EXIT:
+                zone = 0
+            elif kind == EV_BACKWARD_ENTER:
+                zone = -1
+            elif kind == EV_BACKWARD_EXIT:
+                zone = 0
+            elif kind == EV_SLIP_FORWARD:
+                slip = 1
+            elif kind == EV_SLIP_BACKWARD:
+                slip = -1
+            elif kind == EV_STICK:
+                vc = 0.0
+                F_i = interaction_force_in_zone(zone, x, v, F_e, p)
+                new_slip = friction_mode_at_rest(F_i, P_f)
+                if new_slip == 0:
+                    slip = 0
+                    ev = EV_STICK
+                else:
+                    slip = new_slip
+                    ev = EV_REVERSE
+            if in_window and t < t_end:
+                if ev == EV_FORWARD_ENTER:
+                    summary[S_FORWARD_IMPACTS] += 1.0
+                elif ev == EV_BACKWARD_ENTER:
+                    summary[S_BACKWARD_IMPACTS] += 1.0
+                elif ev == EV_STICK:
+                    summary[S_STICK_PHASES] += 1.0
+        n_events += 1
+        if n_logged < log_cap:
+            ev_time[n_logged] = t
+            ev_kind[n_logged] = ev
+            ev_state[n_logged, 0] = x + xc
+            ev_state[n_logged, 1] = xc
+            ev_state[n_logged, 2] = v + vc
+            ev_state[n_logged, 3] = vc
+            n_logged += 1
+        if slip_started != 0:
+            n_events += 1
+            if n_logged < log_cap:
+                ev_time[n_logged] = t
+                ev_kind[n_logged] = EV_SLIP_FORWARD if slip_started > 0 else EV_SLIP_BACKWARD
+                ev_state[n_logged, 0] = x + xc
+                ev_state[n_logged, 1] = xc
+                ev_state[n_logged, 2] = v + vc
+                ev_state[n_logged, 3] = vc
+                n_logged += 1
+        if kind == _EDGE and next_edge - 1 == e_last:
+            break
+        if n_events >= max_events:
+            status = STATUS_EVENT_BUDGET
+            break
+        if zero_run > _MAX_ZERO_LENGTH_EVENTS:
+            status = STATUS_ZENO
+            break
+
+    summary[S_T_END] = t
+    summary[S_XC_WINDOW_END] = xc
+    summary[S_ENERGY_END] = kinetic_energy(vc + v, vc, p) + spring_energy(x, p)
+    summary[S_KINETIC_END] = kinetic_energy(vc + v, vc, p)
+    summary[S_EVENTS] = n_events
+    state = np.empty(4)
+    state[0] = x + xc
+    state[1] = xc
+    state[2] = v + vc
+    state[3] = vc
+    return status, n_logged, summary, state

@@ -1,0 +1,110 @@
+"""The force law of the capsule model, Eqs. (5)-(7): the single source of truth.
+
+The exact and Euler kernels and the scipy reference method all call these
+functions, so a new force law (Hertzian contact, Stribeck friction) is added
+here once.
+"""
+
+from __future__ import annotations
+
+import math
+
+from ._jit import jit
+from .codes import I_C, I_G, I_G1, I_G2, I_G3, I_K1, I_K2, I_K3, I_MC, I_MM, I_MU
+
+
+@jit
+def pwm_is_on(t: float, f: float, D: float) -> bool:
+    """Whether ``F_e = P_d`` at time ``t`` (Eq. (5): on for ``t in [N T, N T + D T]``)."""
+    phase = t * f - math.floor(t * f)
+    return phase <= D
+
+
+@jit
+def excitation_force(t: float, P_d: float, f: float, D: float) -> float:
+    """``F_e(t)`` of Eq. (5). [N]"""
+    return P_d if pwm_is_on(t, f, D) else 0.0
+
+
+@jit
+def contact_zone(x_r: float, G_2: float, G_3: float) -> int:
+    """Zone of Eq. (6): +1 beyond the forward gap, -1 beyond the backward gap, 0 between.
+
+    The boundaries ``X_r = G_2`` and ``X_r = -G_3`` belong to the free zone (the
+    three branches of Eq. (6) agree there, the contact force being zero).
+    """
+    if x_r > G_2:
+        return 1
+    if x_r < -G_3:
+        return -1
+    return 0
+
+
+@jit
+def zone_stiffness_offset(zone: int, p) -> tuple:
+    """Linear form of Eq. (6) in a zone: ``F_i = F_e + F_off - K X_r - c V_r``.
+
+    Returns
+    -------
+    K : float
+        Total stiffness acting on the relative coordinate. [N/m]
+    F_off : float
+        Constant part of the spring forces. [N]
+    """
+    K = p[I_K1]
+    F_off = -p[I_K1] * p[I_G1]
+    if zone == 1:
+        K += p[I_K2]
+        F_off += p[I_K2] * p[I_G2]
+    elif zone == -1:
+        K += p[I_K3]
+        F_off -= p[I_K3] * p[I_G3]
+    return K, F_off
+
+
+@jit
+def interaction_force_in_zone(zone: int, x_r: float, v_r: float, F_e: float, p) -> float:
+    """``F_i`` of Eq. (6) with the zone given explicitly. [N]"""
+    K, F_off = zone_stiffness_offset(zone, p)
+    return F_e + F_off - K * x_r - p[I_C] * v_r
+
+
+@jit
+def interaction_force(x_r: float, v_r: float, F_e: float, p) -> float:
+    """``F_i`` of Eq. (6): excitation minus spring, damping and constraint forces. [N]"""
+    return interaction_force_in_zone(contact_zone(x_r, p[I_G2], p[I_G3]), x_r, v_r, F_e, p)
+
+
+@jit
+def static_friction(p) -> float:
+    """``P_f = mu (M_m + M_c) g`` of Eq. (7). [N]"""
+    return p[I_MU] * (p[I_MM] + p[I_MC]) * p[I_G]
+
+
+@jit
+def friction_force(v_c: float, F_i: float, P_f: float) -> float:
+    """Coulomb friction ``F_f`` of Eq. (7). [N]"""
+    if v_c > 0.0:
+        return -P_f
+    if v_c < 0.0:
+        return P_f
+    if abs(F_i) <= P_f:
+        return F_i
+    return P_f if F_i > 0.0 else -P_f
+
+
+@jit
+def spring_energy(x_r: float, p) -> float:
+    """Energy stored in the physical spring and the constraint springs. [J]"""
+    e = 0.5 * p[I_K1] * (x_r + p[I_G1]) ** 2
+    if x_r > p[I_G2]:
+        e += 0.5 * p[I_K2] * (x_r - p[I_G2]) ** 2
+    elif x_r < -p[I_G3]:
+        e += 0.5 * p[I_K3] * (x_r + p[I_G3]) ** 2
+    return e
+
+
+@jit
+def kinetic_energy(v_m: float, v_c: float, p) -> float:
+    """``M_m V_m^2 / 2 + M_c V_c^2 / 2``. [J]"""
+    return 0.5 * p[I_MM] * v_m * v_m + 0.5 * p[I_MC] * v_c * v_c

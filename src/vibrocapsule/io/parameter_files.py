@@ -1,0 +1,65 @@
+"""Parameter files in JSON and TOML.
+
+Keys are exactly the symbols of :class:`~vibrocapsule.parameters.CapsuleParameters`
+(``M_c``, ``M_m``, ``mu``, ``G_1``, ``G_2``, ``G_3``, ``k_1``, ``k_2``, ``k_3``, ``c``,
+``k_i``, ``R_s``, ``g``), values in SI units; ``g`` is optional (default 9.81).
+A TOML file may hold them at top level or under a ``[parameters]`` table; a
+JSON file as a top-level object (or under ``"parameters"``).
+"""
+
+from __future__ import annotations
+
+import json
+import tomllib
+from pathlib import Path
+
+from ..errors import DataFileError, ParameterError
+from ..parameters import CapsuleParameters
+
+
+def read_parameters(path: str | Path) -> CapsuleParameters:
+    """Read a JSON (``.json``) or TOML (``.toml``) parameter file.
+
+    Raises
+    ------
+    DataFileError
+        If the file is missing, unreadable or not valid JSON/TOML.
+    ParameterError
+        If keys are unknown or missing, or a value is out of range (the message
+        starts with the path).
+    """
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in (".json", ".toml"):
+        raise DataFileError(f"{path}: parameter files must end in .json or .toml")
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise DataFileError(f"{path}: cannot read parameter file ({exc.strerror})") from None
+    try:
+        data = json.loads(text) if suffix == ".json" else tomllib.loads(text)
+    except (json.JSONDecodeError, tomllib.TOMLDecodeError) as exc:
+        raise DataFileError(f"{path}: not valid {suffix[1:].upper()}: {exc}") from None
+    if isinstance(data, dict) and set(data) == {"parameters"}:
+        data = data["parameters"]
+    try:
+        return CapsuleParameters.from_dict(data, source=str(path))
+    except ParameterError as exc:
+        msg = str(exc)
+        if not msg.startswith(str(path)):
+            msg = f"{path}: {msg}"
+        raise ParameterError(msg) from None
+
+
+def write_parameters(params: CapsuleParameters, path: str | Path) -> Path:
+    """Write ``params`` as JSON or TOML (by suffix), SI units, keys as symbols."""
+    path = Path(path)
+    data = params.to_dict()
+    if path.suffix.lower() == ".json":
+        path.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
+    elif path.suffix.lower() == ".toml":
+        lines = [f"{k} = {v!r}" for k, v in data.items()]
+        path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    else:
+        raise DataFileError(f"{path}: parameter files must end in .json or .toml")
+    return path

@@ -1,0 +1,364 @@
+"""The functional simulation API: :func:`simulate` and :class:`SimulationResult`.
+
+``simulate`` validates its inputs, dispatches to a method of :data:`METHODS`
+(``"exact"``, ``"euler"``, ``"scipy"``) and turns the kernels' packed outputs
+into a result object with the performance indices of Eqs. (1)-(4). A failed
+run (Zeno chattering, exhausted event budget, non-finite state) comes back
+with ``success = False`` and a message instead of raising.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .core import codes
+from .core.euler import run_euler
+from .core.exact import run_exact
+from .errors import ParameterError
+from .events import EventLog
+from .metrics import EnergyLedger, average_velocity, efficiency, pwm_average_power
+from .parameters import CapsuleParameters, PWMExcitation
+
+#: Defaults chosen where the paper is silent (documented in docs/design.md).
+DEFAULT_TRANSIENT_PERIODS = 50
+DEFAULT_PERIODS = 50
+DEFAULT_EULER_STEPS = 10_000
+#: Event budget of the exact solver per simulated period (plus a fixed allowance).
+EVENTS_PER_PERIOD_BUDGET = 2_000
+
+STATE_NAMES = ("X_m", "X_c", "V_m", "V_c")
+DENSE_NAMES = ("X_m", "X_c", "V_m", "V_c", "A_m", "A_c", "F_e")
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """Outcome of :func:`simulate`.
+
+    Attributes
+    ----------
+    params : CapsuleParameters
+    excitation : PWMExcitation
+    method : str
+    status : int
+        0 on success, else a code of :mod:`vibrocapsule.core.codes`.
+    message : str
+    transient_periods, periods : int
+        ``N_0`` and ``N_a``: the window is ``[N_0 T, (N_0 + N_a) T]``.
+    average_velocity : float
+        Eq. (1) on the capsule displacement ``X_c``. [m/s]
+    average_power : float
+        Eq. (3) with ``U_s = F_e R_s / k_i``. [W]
+    efficiency : float
+        Eq. (4). [m/J]
+    impacts_forward, impacts_backward : int
+        Entries into ``X_r > G_2`` and ``X_r < -G_3`` whose time lies in
+        ``[N_0 T, (N_0 + N_a) T)``, however shallow.
+    stuck_fraction : float
+        Fraction of the window with the capsule stuck (``V_c = 0``).
+    stick_phases : int
+        Number of times the capsule came to rest and stuck in the window.
+    initial_state, window_start_state, final_state : ndarray, shape (4,)
+        ``(X_m, X_c, V_m, V_c)`` at ``0``, ``N_0 T`` and ``(N_0 + N_a) T``. [SI]
+    ledger : EnergyLedger
+        Energy balance over the window.
+    strobe : ndarray, shape (N_0 + N_a + 1, 4)
+        State at every ``t = N T`` (the stroboscopic samples).
+    events : EventLog or None
+        Mode switches (exact and scipy methods).
+    t : ndarray or None
+        Dense-output times, if requested. [s]
+    dense : dict of ndarray
+        ``X_m, X_c, V_m, V_c, A_m, A_c, F_e`` at ``t``. [SI]
+    """
+
+    params: CapsuleParameters
+    excitation: PWMExcitation
+    method: str
+    status: int
+    message: str
+    transient_periods: int
+    periods: int
+    average_velocity: float
+    average_power: float
+    efficiency: float
+    impacts_forward: int
+    impacts_backward: int
+    stuck_fraction: float
+    stick_phases: int
+    initial_state: np.ndarray
+    window_start_state: np.ndarray
+    final_state: np.ndarray
+    ledger: EnergyLedger
+    strobe: np.ndarray
+    events: EventLog | None = None
+    t: np.ndarray | None = None
+    dense: dict[str, np.ndarray] = field(default_factory=dict)
+    n_events: int = 0
+
+    @property
+    def success(self) -> bool:
+        """Whether the run reached its end time."""
+        return self.status == codes.STATUS_OK
+
+    @property
+    def window(self) -> tuple[float, float]:
+        """``(N_0 T, (N_0 + N_a) T)``. [s]"""
+        T = self.excitation.period
+        return self.transient_periods * T, (self.transient_periods + self.periods) * T
+
+    def to_dict(self) -> dict:
+        """The ``simulate --json`` object (SI units)."""
+        return {
+            "method": self.method,
+            "status": "ok" if self.success else "failed",
+            "message": self.message,
+            "average_velocity": self.average_velocity,
+            "average_power": self.average_power,
+            "efficiency": self.efficiency,
+            "final_state": dict(zip(STATE_NAMES, map(float, self.final_state), strict=True)),
+            "impacts": {"forward": self.impacts_forward, "backward": self.impacts_backward},
+            "stuck_fraction": self.stuck_fraction,
+            "stick_phases": self.stick_phases,
+            "transient_periods": self.transient_periods,
+            "periods": self.periods,
+            "excitation": {"P_d": self.excitation.P_d, "f": self.excitation.f,
+                           "D": self.excitation.D},
+            "energy": self.ledger.to_dict(),
+            "events": self.n_events,
+        }
+
+    def to_frame(self):
+        """Dense output as a :class:`pandas.DataFrame` indexed by time."""
+        import pandas as pd
+
+        if self.t is None:
+            raise ValueError("no dense output: pass t_eval (or samples_per_period) to simulate")
+        return pd.DataFrame(self.dense, index=pd.Index(self.t, name="t"))
+
+    def plot(self, path=None, **kwargs):
+        """Time-history figure in the style of Fig. 7 (see :mod:`vibrocapsule.plotting`)."""
+        from .plotting.time_history import plot_time_history
+
+        return plot_time_history(self, path, **kwargs)
+
+
+def _check_count(name: str, value, minimum: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
+        raise ParameterError(f"`{name}` must be an integer >= {minimum}; got {value!r}")
+    return int(value)
+
+
+def _as_state(initial_state) -> np.ndarray:
+    if initial_state is None:
+        return np.zeros(4)
+    state = np.asarray(initial_state, dtype=float).reshape(-1)
+    if state.shape != (4,) or not np.all(np.isfinite(state)):
+        raise ParameterError(
+            "`initial_state` must be four finite numbers (X_m, X_c, V_m, V_c) [m, m, m/s, m/s]; "
+            f"got {initial_state!r}"
+        )
+    return state
+
+
+def _run_exact_method(p, exc, state0, n0, na, t_out, *, record_events=True, max_log=None,
+                      **_):
+    n_total = n0 + na
+    budget = EVENTS_PER_PERIOD_BUDGET * n_total + 10_000
+    cap = 0 if not record_events else (budget if max_log is None else int(max_log))
+    cap = min(cap, 2_000_000)
+    ev_time = np.empty(cap)
+    ev_kind = np.empty(cap, dtype=np.int64)
+    ev_state = np.empty((cap, 4))
+    strobe = np.zeros((n_total + 1, 4))
+    dense = np.zeros((t_out.shape[0], 7))
+    status, n_logged, summary, state = run_exact(
+        p, exc.P_d, exc.f, exc.D, state0, n0, na, t_out, dense, ev_time, ev_kind, ev_state,
+        strobe, budget,
+    )
+    log = None
+    if record_events:
+        log = EventLog(ev_time[:n_logged].copy(), ev_kind[:n_logged].copy(),
+                       ev_state[:n_logged].copy(), int(summary[codes.S_EVENTS]))
+    return status, summary, state, strobe, dense, log
+
+
+def _run_euler_method(p, exc, state0, n0, na, t_out, *, steps_per_period=DEFAULT_EULER_STEPS,
+                      **_):
+    steps = _check_count("steps_per_period", steps_per_period, 2)
+    strobe = np.zeros((n0 + na + 1, 4))
+    dense = np.zeros((t_out.shape[0], 7))
+    status, summary, state = run_euler(p, exc.P_d, exc.f, exc.D, state0, n0, na, steps, t_out,
+                                       dense, strobe)
+    return status, summary, state, strobe, dense, None
+
+
+def _run_scipy_method(p, exc, state0, n0, na, t_out, *, rtol=1e-12, **_):
+    from .reference import run_scipy
+
+    status, summary, state, events, dense, strobe = run_scipy(
+        p, exc.P_d, exc.f, exc.D, state0, n0, na, t_out, rtol=rtol
+    )
+    n = len(events)
+    log = EventLog(
+        np.array([e[0] for e in events], dtype=float),
+        np.array([e[1] for e in events], dtype=np.int64),
+        np.array([e[2] for e in events], dtype=float).reshape(n, 4),
+        n,
+    )
+    return status, summary, state, strobe, dense, log
+
+
+#: Registry of simulation methods.
+METHODS: dict[str, Callable] = {
+    "exact": _run_exact_method,
+    "euler": _run_euler_method,
+    "scipy": _run_scipy_method,
+}
+
+
+def simulate(
+    params: CapsuleParameters,
+    excitation: PWMExcitation,
+    *,
+    transient_periods: int = DEFAULT_TRANSIENT_PERIODS,
+    periods: int = DEFAULT_PERIODS,
+    initial_state: Sequence[float] | np.ndarray | None = None,
+    method: str = "exact",
+    steps_per_period: int = DEFAULT_EULER_STEPS,
+    t_eval: Sequence[float] | np.ndarray | None = None,
+    record_events: bool = True,
+    max_log: int | None = None,
+) -> SimulationResult:
+    """Simulate the capsule of Eqs. (5)-(8) from ``t = 0`` to ``(N_0 + N_a) T``.
+
+    Parameters
+    ----------
+    params : CapsuleParameters
+        Physical constants (Table 1 or 2, or a parameter file).
+    excitation : PWMExcitation
+        PWM amplitude, frequency and duty cycle, Eq. (5).
+    transient_periods : int, default 50
+        ``N_0``: periods discarded before the averaging window.
+    periods : int, default 50
+        ``N_a``: periods in the averaging window (>= 1).
+    initial_state : sequence of 4 floats, optional
+        ``(X_m, X_c, V_m, V_c)`` at ``t = 0`` [m, m, m/s, m/s]; default all zero
+        (rest, with the shaft on the backward-constraint surface when G_1 = G_3 = 0).
+    method : {"exact", "euler", "scipy"}
+        Event-driven closed form (default), the paper's fixed-step Euler, or
+        ``solve_ivp`` restarted at every event.
+    steps_per_period : int, default 10000
+        Euler step ``T / steps_per_period`` (the paper's ``T/10^4``).
+    t_eval : array_like, optional
+        Times in ``[0, (N_0 + N_a) T]`` for dense output (e.g. a DAQ's 1 kHz). [s]
+    record_events : bool, default True
+        Keep the event log (exact and scipy methods).
+    max_log : int, optional
+        Cap on the number of events stored in the log.
+
+    Returns
+    -------
+    SimulationResult
+
+    Examples
+    --------
+    >>> from vibrocapsule import PWMExcitation, get_preset, simulate
+    >>> r = simulate(get_preset("case1"), PWMExcitation(P_d=0.2826, f=9.0, D=0.2))
+    >>> r.success
+    True
+    """
+    if not isinstance(params, CapsuleParameters):
+        raise ParameterError(f"`params` must be a CapsuleParameters; got {type(params).__name__}")
+    if not isinstance(excitation, PWMExcitation):
+        raise ParameterError(
+            f"`excitation` must be a PWMExcitation; got {type(excitation).__name__}"
+        )
+    if method not in METHODS:
+        raise ParameterError(f"unknown method {method!r}; valid methods are {', '.join(METHODS)}")
+    n0 = _check_count("transient_periods", transient_periods, 0)
+    na = _check_count("periods", periods, 1)
+    state0 = _as_state(initial_state)
+    t_end = (n0 + na) * excitation.period
+    if t_eval is None:
+        t_out = np.empty(0)
+    else:
+        t_out = np.asarray(t_eval, dtype=float).reshape(-1)
+        if t_out.size and (
+            not np.all(np.isfinite(t_out))
+            or np.any(np.diff(t_out) < 0)
+            or t_out[0] < 0
+            or t_out[-1] > t_end * (1 + 1e-12)
+        ):
+            raise ParameterError(
+                f"`t_eval` must be sorted finite times in [0, {t_end:g}] s"
+            )
+        t_out = np.minimum(t_out, t_end)
+    p = params.as_array()
+    status, summary, state, strobe, dense, log = METHODS[method](
+        p, excitation, state0, n0, na, t_out, steps_per_period=steps_per_period,
+        record_events=record_events, max_log=max_log,
+    )
+    return _assemble(params, excitation, method, status, summary, state, strobe, dense, log,
+                     n0, na, state0, t_out if t_eval is not None else None)
+
+
+def _assemble(params, excitation, method, status, summary, state, strobe, dense, log, n0, na,
+              state0, t_out) -> SimulationResult:
+    T = excitation.period
+    ok = status == codes.STATUS_OK
+    message = codes.STATUS_MESSAGES.get(status, f"status {status}")
+    if not ok:
+        message += f" (t = {summary[codes.S_T_END]:.6g} s of {(n0 + na) * T:.6g} s)"
+    if ok:
+        v_avg = average_velocity(summary[codes.S_XC_WINDOW_START], summary[codes.S_XC_WINDOW_END],
+                                 na * T)
+        p_avg = pwm_average_power(excitation.P_d, excitation.D, params.k_i, params.R_s)
+        eff = efficiency(v_avg, p_avg)
+        stuck = summary[codes.S_STUCK_TIME] / (na * T)
+    else:
+        v_avg = p_avg = eff = stuck = 0.0
+    e_start = summary[codes.S_ENERGY_START]
+    e_end = summary[codes.S_ENERGY_END]
+    k_start = summary[codes.S_KINETIC_START]
+    k_end = summary[codes.S_KINETIC_END]
+    ledger = EnergyLedger(
+        work_excitation=float(summary[codes.S_WORK_EXCITATION]),
+        damping_loss=float(summary[codes.S_DAMPING_LOSS]),
+        friction_loss=float(summary[codes.S_FRICTION_LOSS]),
+        delta_kinetic=float(k_end - k_start),
+        delta_spring=float((e_end - k_end) - (e_start - k_start)),
+    )
+    if not all(math.isfinite(x) for x in (v_avg, p_avg, eff, stuck)):
+        status, ok = codes.STATUS_NONFINITE, False
+        message = codes.STATUS_MESSAGES[status]
+        v_avg = p_avg = eff = stuck = 0.0
+    return SimulationResult(
+        params=params,
+        excitation=excitation,
+        method=method,
+        status=int(status),
+        message=message,
+        transient_periods=n0,
+        periods=na,
+        average_velocity=float(v_avg),
+        average_power=float(p_avg),
+        efficiency=float(eff),
+        impacts_forward=int(summary[codes.S_FORWARD_IMPACTS]),
+        impacts_backward=int(summary[codes.S_BACKWARD_IMPACTS]),
+        stuck_fraction=float(stuck),
+        stick_phases=int(summary[codes.S_STICK_PHASES]),
+        initial_state=state0,
+        window_start_state=strobe[n0].copy(),
+        final_state=np.asarray(state, dtype=float),
+        ledger=ledger,
+        strobe=strobe,
+        events=log,
+        t=t_out,
+        dense={name: dense[:, i].copy() for i, name in enumerate(DENSE_NAMES)}
+        if t_out is not None else {},
+        n_events=int(summary[codes.S_EVENTS]),
+    )
