@@ -202,7 +202,9 @@ class CapsuleParameters:
             On unknown or missing keys, or invalid values.
         """
         if not isinstance(data, dict):
-            raise ParameterError(f"{source}: expected a table of parameters, got {type(data).__name__}")
+            raise ParameterError(
+                f"{source}: expected a table of parameters, got {type(data).__name__}"
+            )
         names = cls.field_names()
         unknown = sorted(set(data) - set(names))
         if unknown:

@@ -66,8 +66,8 @@ def format_summary(result) -> str:
         f"  efficiency       : {result.efficiency * MM:.4f} mm/J   (Eq. 4)",
         f"  impacts          : {result.impacts_forward} forward, "
         f"{result.impacts_backward} backward "
-        f"({result.impacts_forward / result.periods:.2f} / {result.impacts_backward / result.periods:.2f}"
-        " per period)",
+        f"({result.impacts_forward / result.periods:.2f} / "
+        f"{result.impacts_backward / result.periods:.2f} per period)",
         f"  stuck fraction   : {result.stuck_fraction:.3f}",
         f"  energy ledger    : work {result.ledger.work_excitation * 1e3:.4f} mJ, damping "
         f"{result.ledger.damping_loss * 1e3:.4f} mJ, friction "
