@@ -1,0 +1,390 @@
+"""Basins of attraction over a plane of initial conditions (Fig. 8).
+
+Every initial condition of a grid in a plane of two state coordinates (by
+default ``X_r`` and ``V_r`` with the capsule at rest, ``X_c = V_c = 0``, so
+``X_m = X_r`` and ``V_m = V_r``, as in Fig. 8) is settled onto its attractor
+with :func:`~vibrocapsule.analysis.signature.motion_signature`; the
+attractors met are matched by signature and nearby cycle points and labelled
+``0, 1, ...`` in the order of :meth:`MotionSignature.sort_key` (fastest
+forward first), so the labels depend on the attractors and not on the grid.
+Initial conditions that do not settle within the horizon get label ``-1``.
+
+The grid points are independent tasks of
+:func:`vibrocapsule.studies.executor.run_tasks`: parallel (process pool or
+Dask) and resumable from a checkpoint file.
+
+Examples
+--------
+>>> from vibrocapsule import PWMExcitation, get_preset
+>>> from vibrocapsule.analysis.basins import basins_of_attraction
+>>> b = basins_of_attraction(get_preset("case1"), PWMExcitation(0.1833, 16.0, 0.5),
+...                          resolution=5, n_workers=1)
+>>> b.labels.shape
+(5, 5)
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ParameterError
+from ..parameters import CapsuleParameters, PWMExcitation
+from .periodicity import DEFAULT_MAX_PERIOD, DEFAULT_TOLERANCE
+from .poincare import BOUNDED_NAMES, COORDINATE_NAMES, STATE_NAMES, state_scales
+from .signature import (
+    DEFAULT_CHUNK,
+    DEFAULT_HORIZON,
+    DEFAULT_MATCH_TOLERANCE,
+    DEFAULT_TRANSIENT,
+    AttractorCatalogue,
+    MotionSignature,
+    motion_signature,
+)
+
+#: Default number of grid points per axis.
+DEFAULT_RESOLUTION = 101
+
+
+def plane_states(x_name: str, x_values, y_name: str, y_values, base_state=None) -> np.ndarray:
+    """Full initial states ``(X_m, X_c, V_m, V_c)`` on the grid of a plane.
+
+    Parameters
+    ----------
+    x_name, y_name : str
+        Two distinct coordinates among ``X_m, X_c, V_m, V_c, X_r, V_r``; a
+        position and a velocity, two positions or two velocities are all
+        allowed, but not both ``X_r`` and its parts ``X_m, X_c`` (or the same for
+        velocities).
+    x_values, y_values : array_like
+        Grid values along each axis. [SI]
+    base_state : array_like, shape (4,), optional
+        The other coordinates (default all zero: capsule at rest at the origin,
+        shaft on the backward constraint for ``G_1 = G_3 = 0``). [SI]
+
+    Returns
+    -------
+    ndarray, shape (len(y_values), len(x_values), 4)
+        ``states[j, i]`` has ``x = x_values[i]``, ``y = y_values[j]``.
+    """
+    for name in (x_name, y_name):
+        if name not in COORDINATE_NAMES:
+            raise ParameterError(
+                f"unknown coordinate {name!r}; valid coordinates are {', '.join(COORDINATE_NAMES)}"
+            )
+    if x_name == y_name:
+        raise ParameterError(f"the two basin coordinates must differ; got {x_name!r} twice")
+    names = {x_name, y_name}
+    for rel, parts in (("X_r", {"X_m", "X_c"}), ("V_r", {"V_m", "V_c"})):
+        if rel in names and parts <= names:
+            raise ParameterError(f"{rel} and both of {sorted(parts)} cannot be set together")
+    base = np.zeros(4) if base_state is None else np.asarray(base_state, dtype=float).reshape(4)
+    xs = np.asarray(x_values, dtype=float).reshape(-1)
+    ys = np.asarray(y_values, dtype=float).reshape(-1)
+    X, Y = np.meshgrid(xs, ys)
+    # start from the base state expressed as (X_m, X_c, V_m, V_c) plus relative parts
+    given = {x_name: X, y_name: Y}
+    shape = X.shape
+    out = np.empty(shape + (4,))
+    for pos, (m, c, r) in enumerate((("X_m", "X_c", "X_r"), ("V_m", "V_c", "V_r"))):
+        bm, bc = base[2 * pos], base[2 * pos + 1]
+        if r in given:
+            if m in given:
+                vm, vc = given[m], given[m] - given[r]
+            else:
+                vc = given[c] if c in given else np.full(shape, bc)
+                vm = vc + given[r]
+        else:
+            vm = given[m] if m in given else np.full(shape, bm)
+            vc = given[c] if c in given else np.full(shape, bc)
+        out[..., STATE_NAMES.index(m)] = vm
+        out[..., STATE_NAMES.index(c)] = vc
+    return out
+
+
+def default_range(name: str, params: CapsuleParameters, excitation: PWMExcitation):
+    """Default axis range of a basin coordinate.
+
+    Positions span the free play with a quarter of it on each side,
+    ``[-G_3 - L/4, G_2 + L/4]`` with ``L = G_2 + G_3``; velocities span
+    ``+- 2 pi f L`` (see :func:`~vibrocapsule.analysis.poincare.state_scales`).
+    """
+    L, v, _ = state_scales(params, excitation)
+    if name.startswith("X"):
+        return (-params.G_3 - 0.25 * L, params.G_2 + 0.25 * L)
+    return (-v, v)
+
+
+def _classify_one(state, *, params, excitation, options):
+    return motion_signature(params, excitation, np.asarray(state, dtype=float), **options)
+
+
+@dataclass(frozen=True)
+class Attractor:
+    """One attractor found in a basin study.
+
+    Attributes
+    ----------
+    label : int
+    signature : MotionSignature
+    fraction : float
+        Fraction of the grid's initial conditions in its basin.
+    count : int
+        Number of grid points in its basin.
+    """
+
+    label: int
+    signature: MotionSignature
+    fraction: float
+    count: int
+
+    def to_dict(self, plane: tuple[str, str] | None = None) -> dict:
+        """The ``basins --json`` entry (SI units)."""
+        d = {"label": self.label, **self.signature.to_dict(), "fraction": self.fraction,
+             "count": self.count}
+        point = dict(d["point"])
+        if plane is not None:
+            from .poincare import coordinate, full_state
+
+            s = full_state(self.signature.point)
+            for name in plane:
+                if name not in point:
+                    point[name] = float(coordinate(s, name))
+        d["point"] = point
+        return d
+
+
+@dataclass(frozen=True)
+class BasinResult:
+    """Basins of attraction on a grid of initial conditions.
+
+    Attributes
+    ----------
+    params, excitation : CapsuleParameters, PWMExcitation
+    x_name, y_name : str
+        Plane coordinates.
+    x, y : ndarray
+        Grid values. [SI]
+    labels : ndarray of int, shape (len(y), len(x))
+        Attractor label of each initial condition, -1 if unsettled.
+    attractors : list of Attractor
+        In label order.
+    base_state : ndarray, shape (4,)
+    options : dict
+        Settling options (transient, horizon, chunk, tol, max_period).
+    """
+
+    params: CapsuleParameters
+    excitation: PWMExcitation
+    x_name: str
+    y_name: str
+    x: np.ndarray
+    y: np.ndarray
+    labels: np.ndarray
+    attractors: list[Attractor]
+    base_state: np.ndarray
+    options: dict = field(default_factory=dict)
+
+    @property
+    def unsettled_fraction(self) -> float:
+        """Fraction of initial conditions with label -1."""
+        return float(np.mean(self.labels == -1)) if self.labels.size else 0.0
+
+    @property
+    def fractions(self) -> dict[int, float]:
+        """``{label: fraction}``, including ``-1`` (unsettled)."""
+        out = {a.label: a.fraction for a in self.attractors}
+        out[-1] = self.unsettled_fraction
+        return out
+
+    def to_dict(self) -> dict:
+        """The ``vibrocapsule basins --json`` object (SI units)."""
+        plane = (self.x_name, self.y_name)
+        return {
+            "attractors": [a.to_dict(plane) for a in self.attractors],
+            "unsettled_fraction": self.unsettled_fraction,
+            "plane": {"x": self.x_name, "y": self.y_name,
+                      "x_range": [float(self.x[0]), float(self.x[-1])],
+                      "y_range": [float(self.y[0]), float(self.y[-1])],
+                      "resolution": [int(self.x.size), int(self.y.size)]},
+            "excitation": {"P_d": self.excitation.P_d, "f": self.excitation.f,
+                           "D": self.excitation.D},
+        }
+
+    def to_dataset(self):
+        """The basin as an :class:`xarray.Dataset` (labels on ``(y, x)``, attractor table)."""
+        import xarray as xr
+
+        n = len(self.attractors)
+        k_max = max([a.signature.period for a in self.attractors], default=1)
+        cycle = np.full((n, k_max, 3), np.nan)
+        for a in self.attractors:
+            cycle[a.label, :a.signature.period] = a.signature.cycle
+        sig = [a.signature for a in self.attractors]
+        ds = xr.Dataset(
+            {
+                "label": ((self.y_name, self.x_name), self.labels.astype(np.int64),
+                          {"long_name": "attractor label (-1: not settled within the horizon)"}),
+                "period": ("attractor", np.array([s.period for s in sig], dtype=np.int64)),
+                "average_velocity": ("attractor", np.array([s.average_velocity for s in sig]),
+                                     {"units": "m/s", "long_name": "Eq. (1)"}),
+                "forward_impacts": ("attractor", np.array([s.forward_impacts for s in sig]),
+                                    {"units": "1/period"}),
+                "backward_impacts": ("attractor", np.array([s.backward_impacts for s in sig]),
+                                     {"units": "1/period"}),
+                "stick_phases": ("attractor", np.array([s.stick_phases for s in sig]),
+                                 {"units": "1/period"}),
+                "stuck_fraction": ("attractor", np.array([s.stuck_fraction for s in sig])),
+                "fraction": ("attractor", np.array([a.fraction for a in self.attractors])),
+                "cycle": (("attractor", "cycle_point", "coordinate"), cycle,
+                          {"units": "m, m/s, m/s"}),
+            },
+            coords={
+                self.x_name: (self.x_name, self.x, {"units": _unit(self.x_name)}),
+                self.y_name: (self.y_name, self.y, {"units": _unit(self.y_name)}),
+                "attractor": np.arange(n),
+                "coordinate": list(BOUNDED_NAMES),
+            },
+            attrs={
+                "title": "basins of attraction (vibrocapsule.analysis.basins)",
+                "x_name": self.x_name,
+                "y_name": self.y_name,
+                "unsettled_fraction": self.unsettled_fraction,
+                "base_state": self.base_state.tolist(),
+                "params": json.dumps(self.params.to_dict()),
+                "excitation": json.dumps({"P_d": self.excitation.P_d, "f": self.excitation.f,
+                                          "D": self.excitation.D}),
+                "options": json.dumps(self.options),
+            },
+        )
+        return ds
+
+    def to_netcdf(self, path) -> Path:
+        """Write :meth:`to_dataset` to NetCDF (engine h5netcdf)."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        self.to_dataset().to_netcdf(path, engine="h5netcdf")
+        return path
+
+    def plot(self, path=None, **kwargs):
+        """Figure in the style of Fig. 8 (:func:`vibrocapsule.plotting.dynamics.plot_basins`)."""
+        from ..plotting.dynamics import plot_basins
+
+        return plot_basins(self, path, **kwargs)
+
+
+def _unit(name: str) -> str:
+    return "m" if name.startswith("X") else "m/s"
+
+
+def _as_axis(values, rng, n, name):
+    if values is not None:
+        v = np.asarray(values, dtype=float).reshape(-1)
+        if v.size < 1 or not np.all(np.isfinite(v)):
+            raise ParameterError(f"`{name}` grid values must be finite numbers")
+        return v
+    lo, hi = (float(rng[0]), float(rng[1]))
+    if not (np.isfinite(lo) and np.isfinite(hi) and hi > lo):
+        raise ParameterError(f"`{name}` range must be two finite numbers lo < hi; got {rng!r}")
+    return np.linspace(lo, hi, int(n))
+
+
+def study_key(*parts) -> str:
+    """A short, stable key of a study definition (for checkpoints)."""
+    h = hashlib.sha256(json.dumps(parts, sort_keys=True, default=str).encode())
+    return h.hexdigest()
+
+
+def basins_of_attraction(
+    params: CapsuleParameters,
+    excitation: PWMExcitation,
+    *,
+    x: str = "X_r",
+    y: str = "V_r",
+    x_range=None,
+    y_range=None,
+    x_values=None,
+    y_values=None,
+    resolution: int | tuple[int, int] = DEFAULT_RESOLUTION,
+    base_state=None,
+    transient: int = DEFAULT_TRANSIENT,
+    horizon: int = DEFAULT_HORIZON,
+    chunk: int = DEFAULT_CHUNK,
+    tol: float = DEFAULT_TOLERANCE,
+    max_period: int = DEFAULT_MAX_PERIOD,
+    match_tol: float = DEFAULT_MATCH_TOLERANCE,
+    n_workers: int | None = None,
+    client=None,
+    checkpoint=None,
+    progress: bool | None = None,
+) -> BasinResult:
+    """Basins of attraction of the stroboscopic map on a grid of initial conditions.
+
+    Parameters
+    ----------
+    params, excitation : CapsuleParameters, PWMExcitation
+    x, y : str, default "X_r", "V_r"
+        Plane coordinates (any two of ``X_m, X_c, V_m, V_c, X_r, V_r``).
+    x_range, y_range : (float, float), optional
+        Axis ranges; default :func:`default_range`. [SI]
+    x_values, y_values : array_like, optional
+        Explicit grid values (override the ranges).
+    resolution : int or (int, int), default 101
+        Points per axis ``(nx, ny)``.
+    base_state : array_like, shape (4,), optional
+        The coordinates not on the plane (default all zero: capsule at rest).
+    transient, horizon, chunk, tol, max_period
+        Settling options of :func:`~vibrocapsule.analysis.signature.settle`.
+    match_tol : float, default 1e-3
+        Normalised distance of cycle points of the same attractor.
+    n_workers, client, checkpoint, progress
+        Passed to :func:`vibrocapsule.studies.executor.run_tasks`: local
+        processes (default all cores), a Dask client, a resumable checkpoint
+        file, a progress bar.
+
+    Returns
+    -------
+    BasinResult
+    """
+    from ..studies.executor import run_tasks
+
+    nx, ny = (resolution, resolution) if np.isscalar(resolution) else tuple(resolution)
+    if int(nx) < 1 or int(ny) < 1:
+        raise ParameterError(f"`resolution` must be >= 1 points per axis; got {resolution!r}")
+    xs = _as_axis(x_values, x_range or default_range(x, params, excitation), nx, x)
+    ys = _as_axis(y_values, y_range or default_range(y, params, excitation), ny, y)
+    base = np.zeros(4) if base_state is None else np.asarray(base_state, dtype=float).reshape(4)
+    states = plane_states(x, xs, y, ys, base)
+    options = {"transient": int(transient), "horizon": int(horizon), "chunk": int(chunk),
+               "tol": float(tol), "max_period": int(max_period)}
+    tasks = [tuple(map(float, s)) for s in states.reshape(-1, 4)]
+    func = functools.partial(_classify_one, params=params, excitation=excitation,
+                             options=options)
+    key = study_key("basins", params.to_dict(), [excitation.P_d, excitation.f, excitation.D],
+                    x, y, xs.tolist(), ys.tolist(), base.tolist(), options)
+    signatures = run_tasks(func, tasks, n_workers=n_workers, client=client,
+                           checkpoint=checkpoint, progress=progress, key=key, desc="basins")
+    return assemble_basins(params, excitation, x, y, xs, ys, signatures, base, options,
+                           match_tol=match_tol)
+
+
+def assemble_basins(params, excitation, x, y, xs, ys, signatures, base, options, *,
+                    match_tol: float = DEFAULT_MATCH_TOLERANCE) -> BasinResult:
+    """Match the settled signatures of a grid into labelled attractors."""
+    catalogue = AttractorCatalogue(state_scales(params, excitation), tol=match_tol)
+    raw = np.array([catalogue.index(s) for s in signatures], dtype=np.int64)
+    perm = catalogue.relabel()
+    labels = np.where(raw >= 0, perm[np.maximum(raw, 0)] if perm.size else -1, -1)
+    labels = labels.reshape(len(ys), len(xs))
+    total = labels.size
+    attractors = []
+    for lab, sig in enumerate(catalogue.sorted_signatures()):
+        count = int(np.sum(labels == lab))
+        attractors.append(Attractor(lab, sig, count / total if total else 0.0, count))
+    return BasinResult(params, excitation, x, y, np.asarray(xs), np.asarray(ys), labels,
+                       attractors, np.asarray(base, dtype=float), dict(options))

@@ -1,0 +1,331 @@
+"""Motion signatures: settle a run onto its attractor and describe it.
+
+An attractor of the stroboscopic map is described by its *signature*
+(Section 4: "period-1 forward motion with forward and backward impacts",
+"period-1 stationary motion with no impact", Figs. 8 and 10): the period
+``k``, the forward and backward impacts and the stick phases per excitation
+period, the average velocity of Eq. (1), and the ``k`` points of its cycle on
+``(X_r, V_r, V_c)``. Two settled runs belong to the same attractor when their
+integer counts per cycle agree, their velocities agree and every cycle point
+of one lies near a cycle point of the other.
+
+:func:`settle` iterates the map in chunks until :func:`detect_period` finds a
+period (or the horizon ends); :func:`measure_signature` then runs exactly
+``cycles * k`` periods from the settled point, so the counts and the velocity
+are exact for the cycle rather than window averages.
+
+Examples
+--------
+>>> from vibrocapsule import PWMExcitation, get_preset
+>>> from vibrocapsule.analysis.signature import motion_signature
+>>> sig = motion_signature(get_preset("case1"), PWMExcitation(0.1833, 16.0, 0.5))
+>>> sig.period, sig.forward_impacts, sig.backward_impacts
+(1, 1.0, 1.0)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..parameters import CapsuleParameters, PWMExcitation
+from .periodicity import (
+    DEFAULT_MAX_PERIOD,
+    DEFAULT_TOLERANCE,
+    detect_period,
+    required_samples,
+)
+from .poincare import BOUNDED_NAMES, bounded_coordinates, full_state, state_scales
+
+#: Periods simulated before the first period test.
+DEFAULT_TRANSIENT = 100
+#: Longest run before a motion is declared unsettled. [periods]
+DEFAULT_HORIZON = 600
+#: Periods added between period tests after the first.
+DEFAULT_CHUNK = 100
+#: Cycles of the attractor simulated to measure its signature.
+DEFAULT_CYCLES = 2
+#: Normalised distance below which two cycle points are the same attractor.
+DEFAULT_MATCH_TOLERANCE = 1e-3
+#: Velocity tolerance of attractor matching: ``atol + rtol * |v|``. [m/s], [-]
+VELOCITY_ATOL = 1e-6
+VELOCITY_RTOL = 1e-3
+
+
+@dataclass(frozen=True)
+class Settled:
+    """Outcome of :func:`settle`.
+
+    Attributes
+    ----------
+    period : int
+        Period found (0 if the run did not settle within the horizon or failed).
+    point : ndarray, shape (3,)
+        Last stroboscopic point ``(X_r, V_r, V_c)`` reached. [m, m/s, m/s]
+    periods_run : int
+        Periods simulated.
+    status : int
+        Status of the last simulation (0 = ok).
+    message : str
+    """
+
+    period: int
+    point: np.ndarray
+    periods_run: int
+    status: int = 0
+    message: str = ""
+
+    @property
+    def settled(self) -> bool:
+        """Whether a period was found."""
+        return self.period > 0
+
+
+@dataclass(frozen=True)
+class MotionSignature:
+    """Signature of one attractor of the stroboscopic map.
+
+    Attributes
+    ----------
+    period : int
+        ``k`` (>= 1).
+    forward_impacts, backward_impacts : float
+        Entries into ``X_r > G_2`` and ``X_r < -G_3`` per excitation period
+        (multiples of ``1/k``).
+    stick_phases : float
+        Stick phases of the capsule per excitation period.
+    average_velocity : float
+        Eq. (1) over whole cycles. [m/s]
+    cycle : ndarray, shape (k, 3)
+        The cycle's points ``(X_r, V_r, V_c)``, rotated so that the one with the
+        smallest ``X_r`` comes first. [m, m/s, m/s]
+    stuck_fraction : float
+        Fraction of the cycle with the capsule stuck.
+    """
+
+    period: int
+    forward_impacts: float
+    backward_impacts: float
+    stick_phases: float
+    average_velocity: float
+    cycle: np.ndarray
+    stuck_fraction: float = 0.0
+
+    @property
+    def counts(self) -> tuple[int, int, int, int]:
+        """``(k, forward, backward, stick)`` as integer counts per cycle."""
+        k = self.period
+        return (k, round(self.forward_impacts * k), round(self.backward_impacts * k),
+                round(self.stick_phases * k))
+
+    @property
+    def point(self) -> np.ndarray:
+        """The first cycle point ``(X_r, V_r, V_c)``."""
+        return self.cycle[0]
+
+    @property
+    def kind(self) -> str:
+        """``"forward"``, ``"backward"`` or ``"stationary"`` (|V_avg| <= 1 um/s)."""
+        if abs(self.average_velocity) <= VELOCITY_ATOL:
+            return "stationary"
+        return "forward" if self.average_velocity > 0 else "backward"
+
+    def matches(self, other: MotionSignature, scales, *,
+                tol: float = DEFAULT_MATCH_TOLERANCE) -> bool:
+        """Whether ``other`` is the same attractor (counts, velocity and nearby cycle points)."""
+        if self.counts != other.counts:
+            return False
+        dv = abs(self.average_velocity - other.average_velocity)
+        if dv > VELOCITY_ATOL + VELOCITY_RTOL * max(abs(self.average_velocity),
+                                                    abs(other.average_velocity)):
+            return False
+        s = np.asarray(scales, dtype=float)
+        a, b = self.cycle / s, other.cycle / s
+        d = np.max(np.abs(a[:, None, :] - b[None, :, :]), axis=-1)
+        return bool(np.all(d.min(axis=1) <= tol) and np.all(d.min(axis=0) <= tol))
+
+    def sort_key(self) -> tuple:
+        """Order of labels: fastest forward first, then by period, counts and point."""
+        return (-round(self.average_velocity, 9), *self.counts,
+                *np.round(self.cycle[0], 9).tolist())
+
+    def to_dict(self) -> dict:
+        """JSON-ready description (SI units)."""
+        return {
+            "period": self.period,
+            "average_velocity": self.average_velocity,
+            "impacts_per_period": {"forward": self.forward_impacts,
+                                   "backward": self.backward_impacts},
+            "stick_phases_per_period": self.stick_phases,
+            "stuck_fraction": self.stuck_fraction,
+            "kind": self.kind,
+            "point": dict(zip(BOUNDED_NAMES, map(float, self.cycle[0]), strict=True)),
+        }
+
+
+def _canonical_cycle(points: np.ndarray) -> np.ndarray:
+    k = points.shape[0]
+    order = np.lexsort((points[:, 1], points[:, 0]))
+    start = int(order[0])
+    return points[(np.arange(k) + start) % k].copy()
+
+
+def settle(
+    params: CapsuleParameters,
+    excitation: PWMExcitation,
+    initial_state=None,
+    *,
+    transient: int = DEFAULT_TRANSIENT,
+    horizon: int = DEFAULT_HORIZON,
+    chunk: int = DEFAULT_CHUNK,
+    tol: float = DEFAULT_TOLERANCE,
+    max_period: int = DEFAULT_MAX_PERIOD,
+) -> Settled:
+    """Iterate the stroboscopic map until it is periodic or ``horizon`` periods have passed.
+
+    Parameters
+    ----------
+    params, excitation : CapsuleParameters, PWMExcitation
+    initial_state : array_like, shape (4,), optional
+        ``(X_m, X_c, V_m, V_c)`` at ``t = 0`` (default rest). [SI]
+    transient : int, default 100
+        Periods before the first period test.
+    horizon : int, default 600
+        Longest run; a motion without a period by then is unsettled.
+    chunk : int, default 100
+        Periods between later tests (each run restarts from the last
+        stroboscopic point with ``X_c = 0``, using the map's translation
+        invariance).
+    tol, max_period : float, int
+        Passed to :func:`~vibrocapsule.analysis.periodicity.detect_period`.
+    """
+    from ..simulation import simulate
+
+    need = required_samples(max_period)
+    state = np.zeros(4) if initial_state is None else np.asarray(initial_state, dtype=float)
+    scales = state_scales(params, excitation)
+    history = bounded_coordinates(state[None, :])
+    done = 0
+    n = max(int(transient), 1)
+    while True:
+        n = min(n, int(horizon) - done) if horizon > done else n
+        r = simulate(params, excitation, transient_periods=0, periods=max(n, 1),
+                     initial_state=state, record_events=False)
+        if not r.success:
+            return Settled(0, history[-1], done, r.status, r.message)
+        pts = bounded_coordinates(r.strobe)
+        history = np.concatenate([history[-need:], pts[1:]])
+        done += max(n, 1)
+        k = detect_period(history, scales=scales, tol=tol, max_period=max_period)
+        if k:
+            return Settled(k, history[-1].copy(), done, 0, "")
+        if done >= horizon:
+            return Settled(0, history[-1].copy(), done, 0, "not periodic within the horizon")
+        state = full_state(history[-1])
+        n = int(chunk)
+
+
+def measure_signature(
+    params: CapsuleParameters,
+    excitation: PWMExcitation,
+    point,
+    period: int,
+    *,
+    cycles: int = DEFAULT_CYCLES,
+) -> MotionSignature:
+    """Signature of the period-``period`` cycle through ``point``.
+
+    Runs ``cycles * period`` periods from ``point`` (``X_c = 0``) and takes the
+    counts of :func:`~vibrocapsule.simulate` (impacts, stick phases) over that
+    whole run, divided by its number of periods; the average velocity is
+    Eq. (1) over the same whole cycles.
+    """
+    from ..simulation import simulate
+
+    k = int(period)
+    n = k * int(cycles)
+    r = simulate(params, excitation, transient_periods=0, periods=n,
+                 initial_state=full_state(np.asarray(point, dtype=float)), record_events=False)
+    pts = bounded_coordinates(r.strobe[:k])
+    return MotionSignature(
+        period=k,
+        forward_impacts=r.impacts_forward / n,
+        backward_impacts=r.impacts_backward / n,
+        stick_phases=r.stick_phases / n,
+        average_velocity=float(r.average_velocity),
+        cycle=_canonical_cycle(pts),
+        stuck_fraction=float(r.stuck_fraction),
+    )
+
+
+def motion_signature(
+    params: CapsuleParameters,
+    excitation: PWMExcitation,
+    initial_state=None,
+    **settle_options,
+) -> MotionSignature | None:
+    """Settle from ``initial_state`` and return the attractor's signature (None if unsettled).
+
+    ``settle_options`` are those of :func:`settle` (``transient``, ``horizon``,
+    ``chunk``, ``tol``, ``max_period``) plus ``cycles`` of
+    :func:`measure_signature`.
+    """
+    cycles = settle_options.pop("cycles", DEFAULT_CYCLES)
+    s = settle(params, excitation, initial_state, **settle_options)
+    if not s.settled:
+        return None
+    return measure_signature(params, excitation, s.point, s.period, cycles=cycles)
+
+
+class AttractorCatalogue:
+    """Distinct attractors met so far, matched by signature and nearby cycle points.
+
+    Parameters
+    ----------
+    scales : array_like, shape (3,)
+        Normalising sizes (:func:`~vibrocapsule.analysis.poincare.state_scales`).
+    tol : float, default 1e-3
+        Normalised matching distance of cycle points.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> sig = MotionSignature(1, 0.0, 0.0, 1.0, 0.0, np.zeros((1, 3)))
+    >>> cat = AttractorCatalogue(np.ones(3))
+    >>> cat.index(sig), cat.index(sig), len(cat)
+    (0, 0, 1)
+    """
+
+    def __init__(self, scales, *, tol: float = DEFAULT_MATCH_TOLERANCE):
+        self.scales = np.asarray(scales, dtype=float)
+        self.tol = float(tol)
+        self.signatures: list[MotionSignature] = []
+
+    def __len__(self) -> int:
+        return len(self.signatures)
+
+    def index(self, signature: MotionSignature | None) -> int:
+        """Index of ``signature`` (added if new); -1 for ``None`` (unsettled)."""
+        if signature is None:
+            return -1
+        for i, known in enumerate(self.signatures):
+            if known.matches(signature, self.scales, tol=self.tol):
+                return i
+        self.signatures.append(signature)
+        return len(self.signatures) - 1
+
+    def relabel(self) -> np.ndarray:
+        """Permutation ``new_label[old_index]`` sorting by :meth:`MotionSignature.sort_key`.
+
+        Labels defined this way do not depend on the order in which the
+        attractors were met (so not on the grid), only on the attractors.
+        """
+        order = sorted(range(len(self.signatures)), key=lambda i: self.signatures[i].sort_key())
+        new = np.empty(len(order), dtype=np.int64)
+        new[np.asarray(order, dtype=np.int64)] = np.arange(len(order))
+        return new
+
+    def sorted_signatures(self) -> list[MotionSignature]:
+        """The attractors in label order."""
+        return sorted(self.signatures, key=MotionSignature.sort_key)
