@@ -5,7 +5,10 @@ user would otherwise write by hand. It integrates Eq. (8) numerically in each
 mode (DOP853, tight tolerances, bounded ``max_step`` so that a shallow graze of
 a constraint is not stepped over), with terminal event functions for the
 switching surfaces, and applies the same physical transition rules as the
-exact solver (see :mod:`vibrocapsule.core.exact`). Forces come from
+exact solver (see :mod:`vibrocapsule.core.exact`). Each restart begins with a tiny
+first step (``1e-8 T``): a run restarted on a switching surface would otherwise
+take a first step long enough to leave and re-enter the mode unseen, and
+``solve_ivp`` would report the re-entry at the start time. Forces come from
 :mod:`vibrocapsule.core.forces`, the force law shared by every method.
 """
 
@@ -135,7 +138,8 @@ def run_scipy(p, P_d, f, D, state0, n_transient, n_window, t_out, *, rtol=1e-12,
         if t_edge - state_t > 0:
             sol = solve_ivp(rhs, (state_t, t_edge), y_ext, method="DOP853", rtol=rtol,
                             atol=np.concatenate([atol, [1e-18, 1e-18, 1e-18]]),
-                            max_step=max_step, events=funcs, dense_output=True)
+                            max_step=max_step, first_step=min(1e-8 * T, t_edge - state_t),
+                            events=funcs, dense_output=True)
             hit = None
             t_hit = t_edge
             for j, te in enumerate(sol.t_events):

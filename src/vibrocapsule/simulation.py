@@ -29,6 +29,7 @@ DEFAULT_PERIODS = 50
 DEFAULT_EULER_STEPS = 10_000
 #: Event budget of the exact solver per simulated period (plus a fixed allowance).
 EVENTS_PER_PERIOD_BUDGET = 2_000
+EVENT_BUDGET_ALLOWANCE = 10_000
 
 STATE_NAMES = ("X_m", "X_c", "V_m", "V_c")
 DENSE_NAMES = ("X_m", "X_c", "V_m", "V_c", "A_m", "A_c", "F_e")
@@ -167,7 +168,7 @@ def _as_state(initial_state) -> np.ndarray:
 def _run_exact_method(p, exc, state0, n0, na, t_out, *, record_events=True, max_log=None,
                       **_):
     n_total = n0 + na
-    budget = EVENTS_PER_PERIOD_BUDGET * n_total + 10_000
+    budget = EVENTS_PER_PERIOD_BUDGET * n_total + EVENT_BUDGET_ALLOWANCE
     cap = 0 if not record_events else (budget if max_log is None else int(max_log))
     cap = min(cap, 2_000_000)
     ev_time = np.empty(cap)

@@ -1,0 +1,30 @@
+"""Shared fixtures: presets and the excitations the paper studies."""
+
+from __future__ import annotations
+
+import pytest
+
+from vibrocapsule import PWMExcitation, get_preset
+
+#: (preset, excitation) pairs at conditions named in the paper's figure captions.
+PAPER_POINTS = [
+    ("case1", PWMExcitation(P_d=0.2826, f=9.0, D=0.2)),  # Fig. 7(b)
+    ("case1", PWMExcitation(P_d=0.1008, f=9.0, D=0.5)),  # Fig. 7(a)
+    ("case1", PWMExcitation(P_d=0.1833, f=16.0, D=0.5)),  # Fig. 8
+    ("case2", PWMExcitation(P_d=0.2758, f=18.5, D=0.4)),  # Fig. 10
+    ("case2", PWMExcitation(P_d=0.2903, f=12.0, D=0.5)),  # Fig. 9(a)
+    ("case3", PWMExcitation(P_d=0.2826, f=17.0, D=0.5)),  # Fig. 12
+    ("case3", PWMExcitation(P_d=0.2826, f=15.0, D=0.3)),  # Fig. 11(c)
+    ("standard", PWMExcitation(P_d=0.07, f=35.0, D=0.375)),  # Fig. 14(b)
+    ("standard", PWMExcitation(P_d=0.07, f=38.5, D=0.575)),  # Fig. 14(b)
+]
+
+
+@pytest.fixture(params=["case1", "case2", "case3", "standard"])
+def preset_name(request):
+    return request.param
+
+
+@pytest.fixture
+def case1():
+    return get_preset("case1")

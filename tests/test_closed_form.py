@@ -1,0 +1,105 @@
+"""The closed-form building blocks of the exact solver against independent oracles."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.linalg import expm
+
+from vibrocapsule.core.closed_form import (
+    _MAX_ROOTS,
+    damped_basis,
+    derivative_coefficients,
+    evaluate,
+    first_crossing,
+    monotone_breakpoints,
+    pure_zeros,
+)
+
+
+@pytest.mark.parametrize(("sigma", "w2"), [(0.5, 4.0), (3.0, 4.0), (2.0, 4.0), (1.0, 0.0),
+                                           (0.0, 9.0), (0.0, 0.0)])
+def test_homogeneous_solution_matches_matrix_exponential(sigma, w2):
+    """e^{-st}(y0 C + (v0 + s y0) S) solves y'' + 2 s y' + w2 y = 0 (oracle: expm)."""
+    q = w2 - sigma * sigma
+    y0, v0 = 0.7, -1.3
+    A = np.array([[0.0, 1.0], [-w2, -2.0 * sigma]])
+    for t in (0.0, 0.1, 0.77, 2.5):
+        eC, eS = damped_basis(t, sigma, q)
+        y = y0 * eC + (v0 + sigma * y0) * eS
+        ref = expm(A * t) @ np.array([y0, v0])
+        assert y == pytest.approx(ref[0], rel=1e-12, abs=1e-14)
+
+
+def test_basis_does_not_overflow_when_overdamped():
+    eC, eS = damped_basis(50.0, 30.0, 1.0 - 30.0**2)
+    assert math.isfinite(eC) and math.isfinite(eS)
+    lam = math.sqrt(30.0**2 - 1.0)
+    assert eC == pytest.approx(0.5 * math.exp((lam - 30.0) * 50.0), rel=1e-9)
+
+
+def test_derivative_matches_finite_difference():
+    coeffs = (0.3, -0.2, 0.05, 1.1, -0.4)
+    sigma, q = 0.7, 5.0
+    d = derivative_coefficients(1, *coeffs, sigma, q)
+    for t in (0.2, 1.0, 3.3):
+        h = 1e-6
+        fd = (evaluate(t + h, *coeffs, sigma, q) - evaluate(t - h, *coeffs, sigma, q)) / (2 * h)
+        assert evaluate(t, *d, sigma, q) == pytest.approx(fd, rel=1e-7)
+
+
+@pytest.mark.parametrize(("sigma", "q"), [(0.3, 16.0), (2.0, -1.5), (1.0, 0.0)])
+def test_pure_zeros_match_dense_sign_changes(sigma, q):
+    P, Q = 0.8, 2.5
+    out = np.empty(_MAX_ROOTS)
+    n = pure_zeros(P, Q, sigma, q, 0.0, 3.0, out)
+    t = np.linspace(0.0, 3.0, 300001)
+    vals = np.array([evaluate(x, 0.0, 0.0, 0.0, P, Q, sigma, q) for x in t])
+    changes = t[1:][np.sign(vals[1:]) != np.sign(vals[:-1])]
+    assert n == len(changes)
+    assert np.allclose(out[:n], changes, atol=2e-5)
+
+
+def test_breakpoints_are_zeros_of_the_derivative():
+    coeffs = (0.1, -0.5, 0.2, 1.0, 3.0)
+    sigma, q = 0.2, 30.0
+    out, work = np.empty(_MAX_ROOTS), np.empty(_MAX_ROOTS)
+    n = monotone_breakpoints(*coeffs, sigma, q, 0.0, 0.5, out, work)
+    d = derivative_coefficients(1, *coeffs, sigma, q)
+    assert n >= 1
+    for t in out[:n]:
+        assert abs(evaluate(t, *d, sigma, q)) < 1e-10
+
+
+def test_grazing_crossing_is_found_where_sampling_misses_it():
+    """phi = 1e-9 + e^{-st}(cos wt ...) dips below zero for ~1e-5 s only."""
+    sigma, q = 0.0, 1.0  # phi(t) = a0 + cos(t)
+    a0 = 1.0 - 1e-10  # min of phi = -1e-10 at t = pi
+    out, work = np.empty(_MAX_ROOTS), np.empty(_MAX_ROOTS)
+    t_cross = first_crossing(a0, 0.0, 0.0, 1.0, 0.0, sigma, q, 0.0, 3.7, False, 0.0, out, work)
+    # exact: cos(t) = -a0 -> t = pi - acos(a0)
+    assert t_cross == pytest.approx(math.pi - math.acos(a0), abs=1e-9)
+    coarse = np.linspace(0.0, 3.7, 1001)
+    assert np.all(a0 + np.cos(coarse) > 0.0)  # a fine sampling misses it
+
+
+def test_touching_zero_is_not_a_crossing():
+    out, work = np.empty(_MAX_ROOTS), np.empty(_MAX_ROOTS)
+    # phi = 1 + cos t touches 0 at pi without going below
+    r = first_crossing(1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 4.0, False, 0.0, out, work)
+    assert r == -1.0 or evaluate(r, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0) <= 0.0
+
+
+def test_start_on_surface_moving_inward_is_not_an_event():
+    out, work = np.empty(_MAX_ROOTS), np.empty(_MAX_ROOTS)
+    # phi = sin t: starts at 0 and increases, crosses below zero at pi
+    r = first_crossing(0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 1.0, 0.0, 4.0, True, 1e-12, out, work)
+    assert r == pytest.approx(math.pi, rel=1e-14)
+
+
+def test_start_on_surface_moving_outward_is_immediate():
+    out, work = np.empty(_MAX_ROOTS), np.empty(_MAX_ROOTS)
+    r = first_crossing(0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 1.0, 0.0, 1.0, True, 1e-12, out, work)
+    assert r == 0.0

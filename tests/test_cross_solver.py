@@ -1,0 +1,88 @@
+"""Exact vs scipy's solve_ivp (independent integrator) and Euler's convergence order."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from vibrocapsule import PWMExcitation, get_preset, simulate
+
+# every preset at three excitations each (f [Hz], P_d [N], D)
+CROSS_POINTS = [
+    ("case1", 9.0, 0.2826, 0.2), ("case1", 16.0, 0.1833, 0.5), ("case1", 6.0, 0.25, 0.35),
+    ("case2", 18.5, 0.2758, 0.4), ("case2", 12.0, 0.2903, 0.5), ("case2", 18.5, 0.25, 0.5),
+    ("case3", 17.0, 0.2826, 0.5), ("case3", 15.0, 0.2826, 0.3), ("case3", 6.0, 0.33, 0.8),
+    ("standard", 35.0, 0.07, 0.375), ("standard", 38.5, 0.07, 0.575),
+    ("standard", 20.0, 0.07, 0.1),
+]
+
+
+def normalised_error(y, y_ref, atol, rtol):
+    """scipy-style ``|y - y_ref| / (atol + rtol |y_ref|)``."""
+    y, y_ref = np.asarray(y), np.asarray(y_ref)
+    return np.max(np.abs(y - y_ref) / (atol + rtol * np.abs(y_ref)))
+
+
+@pytest.mark.parametrize(("name", "f", "P_d", "D"), CROSS_POINTS)
+def test_exact_agrees_with_scipy(name, f, P_d, D):
+    p = get_preset(name)
+    exc = PWMExcitation(P_d=P_d, f=f, D=D)
+    kw = dict(transient_periods=4, periods=4)
+    ex = simulate(p, exc, **kw)
+    sp = simulate(p, exc, method="scipy", **kw)
+    assert ex.success and sp.success
+    assert normalised_error(ex.average_velocity, sp.average_velocity, 1e-12, 1e-8) <= 1.0
+    assert normalised_error(ex.final_state[:2], sp.final_state[:2], 1e-12, 1e-8) <= 1.0
+    assert normalised_error(ex.final_state[2:], sp.final_state[2:], 1e-10, 1e-8) <= 1.0
+    assert (ex.impacts_forward, ex.impacts_backward) == (sp.impacts_forward, sp.impacts_backward)
+    # the same sequence of mode switches at the same times
+    assert ex.events.names == sp.events.names
+    assert np.allclose(ex.events.time, sp.events.time, rtol=0, atol=1e-9 / f)
+
+
+def test_euler_converges_at_first_order():
+    p = get_preset("case1")
+    exc = PWMExcitation(P_d=0.2826, f=9.0, D=0.2)
+    kw = dict(transient_periods=0, periods=3)
+    ref = simulate(p, exc, **kw).final_state
+    steps = [8_000, 16_000, 32_000, 64_000, 128_000, 256_000]
+    errors = []
+    for n in steps:
+        e = simulate(p, exc, method="euler", steps_per_period=n, **kw).final_state
+        errors.append(abs(e[1] - ref[1]))  # capsule displacement
+    orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+    # first order: each halving of the step halves the error (the observed orders are
+    # printed with -s; at coarse steps they exceed 1 before settling towards it)
+    print("Euler observed orders:", np.round(orders, 3))
+    assert np.all(errors[1:] < errors[:-1])
+    assert orders[-1] == pytest.approx(1.0, abs=0.15)
+    assert np.all((orders > 0.8) & (orders < 1.5))
+
+
+def test_euler_at_paper_step_is_close_to_exact():
+    p = get_preset("case1")
+    exc = PWMExcitation(P_d=0.2826, f=9.0, D=0.2)
+    ex = simulate(p, exc, transient_periods=10, periods=10)
+    eu = simulate(p, exc, transient_periods=10, periods=10, method="euler")
+    assert eu.average_velocity == pytest.approx(ex.average_velocity, rel=0.02)
+    assert (eu.impacts_forward, eu.impacts_backward) == (ex.impacts_forward, ex.impacts_backward)
+
+
+def test_short_excursion_between_contacts_is_not_skipped():
+    """Case 1, f = 4 Hz, P_d = 0.3 N, D = 0.7: during the long on-phase the shaft settles onto
+    the forward constraint through ever shorter bounces; one free flight at t ~ 0.4065 s lasts
+    only 0.15 ms. With solve_ivp's default bounded step (T/1000 = 0.25 ms) the reference skips
+    it; with T/50000 it sees every bounce and agrees with the exact solver event by event."""
+    from vibrocapsule.reference import run_scipy
+
+    p = get_preset("case1")
+    exc = PWMExcitation(P_d=0.3, f=4.0, D=0.7)
+    ex = simulate(p, exc, transient_periods=0, periods=2)
+    coarse = simulate(p, exc, transient_periods=0, periods=2, method="scipy")
+    assert coarse.n_events < ex.n_events  # the coarse reference misses bounces
+    status, _, y, events, _, _ = run_scipy(p.as_array(), exc.P_d, exc.f, exc.D, np.zeros(4), 0, 2,
+                                           np.empty(0), max_step_fraction=2e-5)
+    assert status == 0
+    assert [k for _, k, _ in events] == list(ex.events.kind)
+    assert np.allclose([t for t, _, _ in events], ex.events.time, rtol=0, atol=1e-10)
+    assert normalised_error(y[:2], ex.final_state[:2], 1e-13, 1e-10) <= 1.0
