@@ -1,0 +1,360 @@
+"""Brute-force bifurcation diagrams of the stroboscopic map.
+
+For each value of one parameter (an excitation setting ``P_d``, ``f``, ``D``
+of Eq. (5), or any physical symbol of Table 1 such as ``mu`` or ``k_2``) the
+capsule is simulated for ``transient`` periods and then ``samples`` more; the
+stroboscopic samples of ``(X_r, V_r, V_c)`` over the last ``samples``
+periods are plotted against the parameter, the classical diagram of
+vibro-impact systems. The sweep runs *up* and *down* the parameter while
+following the attractor (each point starts from the last stroboscopic point
+of the previous one, with ``X_c = 0``), so hysteresis and coexisting branches
+such as the grey band of Fig. 6 show up as differences between the two
+directions. The two directions are independent tasks of
+:func:`vibrocapsule.studies.executor.run_tasks` (parallel); without
+following, every point is its own task.
+
+Each point also records the period (:func:`detect_period`, 0 if not periodic
+within the run), the average velocity of Eq. (1) over the sampled periods,
+impacts and stick phases per period.
+
+Examples
+--------
+>>> import numpy as np
+>>> from vibrocapsule import PWMExcitation, get_preset
+>>> from vibrocapsule.analysis.bifurcation import bifurcation_diagram
+>>> b = bifurcation_diagram(get_preset("case2"), PWMExcitation(0.2758, 18.5, 0.4), "D",
+...                         np.linspace(0.3, 0.5, 5), n_workers=1)
+>>> b.dataset["period"].sel(direction="up").values.tolist()
+[1, 1, 1, 1, 1]
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ParameterError
+from ..parameters import CapsuleParameters, PWMExcitation
+from .periodicity import DEFAULT_MAX_PERIOD, DEFAULT_TOLERANCE, detect_period
+from .poincare import BOUNDED_NAMES, bounded_coordinates, full_state, state_scales
+
+#: Parameters of the PWM excitation (Eq. 5); any other name is a physical symbol.
+EXCITATION_PARAMETERS = ("P_d", "f", "D")
+#: Default periods simulated before sampling at each parameter value.
+DEFAULT_TRANSIENT = 100
+#: Default number of stroboscopic samples per parameter value.
+DEFAULT_SAMPLES = 32
+#: Sweep directions.
+DIRECTIONS = ("up", "down")
+
+
+def apply_parameter(params: CapsuleParameters, excitation: PWMExcitation, name: str,
+                    value: float) -> tuple[CapsuleParameters, PWMExcitation]:
+    """``(params, excitation)`` with the parameter ``name`` set to ``value`` (SI).
+
+    Raises
+    ------
+    ParameterError
+        If ``name`` is neither an excitation setting nor a physical symbol, or
+        the value is out of range.
+    """
+    if name in EXCITATION_PARAMETERS:
+        return params, excitation.replace(**{name: float(value)})
+    if name in CapsuleParameters.field_names():
+        return params.replace(**{name: float(value)}), excitation
+    valid = ", ".join(EXCITATION_PARAMETERS + tuple(CapsuleParameters.field_names()))
+    raise ParameterError(f"unknown parameter {name!r}; valid parameters are {valid}")
+
+
+def parameter_unit(name: str) -> str:
+    """SI unit of a sweepable parameter (for labels and NetCDF attributes)."""
+    if name in EXCITATION_PARAMETERS:
+        return {"P_d": "N", "f": "Hz", "D": ""}[name]
+    from ..parameters import field_spec
+
+    return field_spec(name).unit
+
+
+def _point(params, excitation, state, *, transient, samples, tol, max_period):
+    """Simulate one parameter value; returns the record of one diagram point."""
+    from ..simulation import simulate
+
+    r = simulate(params, excitation, transient_periods=transient, periods=samples,
+                 initial_state=state, record_events=False)
+    if not r.success:
+        return {"ok": False, "samples": np.full((samples, 3), np.nan), "period": 0,
+                "average_velocity": np.nan, "forward": np.nan, "backward": np.nan,
+                "stick": np.nan, "stuck_fraction": np.nan, "last": None}
+    pts = bounded_coordinates(r.strobe)
+    k = detect_period(pts, scales=state_scales(params, excitation), tol=tol,
+                      max_period=max_period)
+    return {
+        "ok": True,
+        "samples": pts[transient + 1:transient + samples + 1],
+        "period": k,
+        "average_velocity": r.average_velocity,
+        "forward": r.impacts_forward / samples,
+        "backward": r.impacts_backward / samples,
+        "stick": r.stick_phases / samples,
+        "stuck_fraction": r.stuck_fraction,
+        "last": pts[-1],
+    }
+
+
+def _branch(values, *, params, excitation, name, initial_state, follow, options):
+    """Task: one sweep direction (following the attractor) or one value (not following)."""
+    out = []
+    state = np.asarray(initial_state, dtype=float)
+    for v in values:
+        p, e = apply_parameter(params, excitation, name, v)
+        rec = _point(p, e, state, **options)
+        if follow and rec["last"] is not None:
+            state = full_state(rec["last"])
+        elif follow:
+            state = np.asarray(initial_state, dtype=float)
+        rec.pop("last")
+        out.append(rec)
+    return out
+
+
+@dataclass(frozen=True)
+class BifurcationResult:
+    """A bifurcation diagram.
+
+    Attributes
+    ----------
+    parameter : str
+        Name of the swept parameter.
+    dataset : xarray.Dataset
+        Variables ``X_r, V_r, V_c`` on ``(direction, value, sample)`` and
+        ``period, average_velocity, forward_impacts, backward_impacts,
+        stick_phases, stuck_fraction, success`` on ``(direction, value)``;
+        ``value`` ascending whatever the sweep direction.
+    params, excitation : CapsuleParameters, PWMExcitation
+        The base model and excitation.
+    """
+
+    parameter: str
+    dataset: object
+    params: CapsuleParameters
+    excitation: PWMExcitation
+
+    def to_netcdf(self, path) -> Path:
+        """Write the dataset to NetCDF (engine h5netcdf)."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        self.dataset.to_netcdf(path, engine="h5netcdf")
+        return path
+
+    def to_dict(self) -> dict:
+        """Summary for ``vibrocapsule bifurcation --json`` (SI units)."""
+        ds = self.dataset
+        out = {"parameter": self.parameter, "unit": parameter_unit(self.parameter),
+               "values": ds["value"].values.tolist(), "directions": {}}
+        for d in ds["direction"].values.tolist():
+            sub = ds.sel(direction=d)
+            out["directions"][d] = {
+                "period": sub["period"].values.astype(int).tolist(),
+                "average_velocity": _nan_to_none(sub["average_velocity"].values),
+                "forward_impacts": _nan_to_none(sub["forward_impacts"].values),
+                "backward_impacts": _nan_to_none(sub["backward_impacts"].values),
+            }
+        out["hysteresis"] = [list(r) for r in self.hysteresis_intervals()]
+        return out
+
+    def hysteresis_intervals(self, *, rtol: float = 1e-3, atol: float = 1e-6):
+        """Parameter intervals where the up and down sweeps end on different motions.
+
+        Two points differ when their velocities differ by more than
+        ``atol + rtol |v|`` or their periods or impact counts differ.
+        Returns a list of ``(lo, hi)`` (empty without both directions).
+        """
+        ds = self.dataset
+        dirs = ds["direction"].values.tolist()
+        if "up" not in dirs or "down" not in dirs:
+            return []
+        u, d = ds.sel(direction="up"), ds.sel(direction="down")
+        vu, vd = u["average_velocity"].values, d["average_velocity"].values
+        differ = (np.abs(vu - vd) > atol + rtol * np.maximum(np.abs(vu), np.abs(vd)))
+        differ |= u["period"].values != d["period"].values
+        differ |= u["forward_impacts"].values != d["forward_impacts"].values
+        differ |= u["backward_impacts"].values != d["backward_impacts"].values
+        return _intervals(ds["value"].values, differ)
+
+    def impact_boundaries(self, direction: str | None = None) -> dict[str, list[float]]:
+        """Parameter values where forward or backward impacts appear or disappear.
+
+        Midpoints between neighbouring values where the impacts per period
+        switch between zero and non-zero (grazing of ``X_r = G_2`` or
+        ``X_r = -G_3``), for the first direction by default.
+        """
+        ds = self.dataset
+        d = direction or ds["direction"].values.tolist()[0]
+        sub = ds.sel(direction=d)
+        x = ds["value"].values
+        out = {}
+        for key in ("forward", "backward"):
+            has = np.nan_to_num(sub[f"{key}_impacts"].values) > 0
+            idx = np.nonzero(has[1:] != has[:-1])[0]
+            out[key] = [float(0.5 * (x[i] + x[i + 1])) for i in idx]
+        return out
+
+    def plot(self, path=None, **kwargs):
+        """Figure: samples against the parameter, velocity below (see plotting.dynamics)."""
+        from ..plotting.dynamics import plot_bifurcation
+
+        return plot_bifurcation(self, path, **kwargs)
+
+
+def _nan_to_none(a):
+    return [None if not np.isfinite(x) else float(x) for x in np.asarray(a, dtype=float)]
+
+
+def _intervals(x, mask):
+    out = []
+    i, n = 0, len(mask)
+    while i < n:
+        if mask[i]:
+            j = i
+            while j + 1 < n and mask[j + 1]:
+                j += 1
+            out.append((float(x[i]), float(x[j])))
+            i = j + 1
+        else:
+            i += 1
+    return out
+
+
+def bifurcation_diagram(
+    params: CapsuleParameters,
+    excitation: PWMExcitation,
+    parameter: str,
+    values,
+    *,
+    directions=DIRECTIONS,
+    follow: bool = True,
+    initial_state=None,
+    transient: int = DEFAULT_TRANSIENT,
+    samples: int = DEFAULT_SAMPLES,
+    tol: float = DEFAULT_TOLERANCE,
+    max_period: int = DEFAULT_MAX_PERIOD,
+    n_workers: int | None = None,
+    client=None,
+    checkpoint=None,
+    progress: bool | None = None,
+) -> BifurcationResult:
+    """Bifurcation diagram of the stroboscopic map over one parameter.
+
+    Parameters
+    ----------
+    params, excitation : CapsuleParameters, PWMExcitation
+        Base model and excitation; ``parameter`` overrides one of them.
+    parameter : str
+        ``"P_d"``, ``"f"``, ``"D"`` or a physical symbol (``"mu"``, ``"k_2"``, ...).
+    values : array_like
+        Parameter values (SI); sorted ascending.
+    directions : sequence of {"up", "down"}, default both
+        Sweep directions.
+    follow : bool, default True
+        Start each value from the previous value's final stroboscopic point.
+        Without following, every value starts from ``initial_state`` and the
+        directions coincide (only ``"up"`` is computed).
+    initial_state : array_like, shape (4,), optional
+        State at the first value of each sweep (default rest). [SI]
+    transient, samples : int, default 100, 32
+        Periods before sampling, and stroboscopic samples per value.
+    tol, max_period : float, int
+        Period test of :func:`detect_period` on the whole run of each value.
+    n_workers, client, checkpoint, progress
+        Passed to :func:`vibrocapsule.studies.executor.run_tasks`.
+
+    Returns
+    -------
+    BifurcationResult
+    """
+    import xarray as xr
+
+    from ..studies.executor import run_tasks
+
+    xs = np.unique(np.asarray(values, dtype=float).reshape(-1))
+    if xs.size < 1 or not np.all(np.isfinite(xs)):
+        raise ParameterError("`values` must be one or more finite numbers")
+    apply_parameter(params, excitation, parameter, xs[0])
+    apply_parameter(params, excitation, parameter, xs[-1])
+    dirs = [str(d) for d in directions] if follow else ["up"]
+    bad = [d for d in dirs if d not in DIRECTIONS]
+    if bad or not dirs:
+        raise ParameterError(f"`directions` must be among {DIRECTIONS}; got {directions!r}")
+    if int(transient) < 0 or int(samples) < 1:
+        raise ParameterError("`transient` must be >= 0 and `samples` >= 1")
+    state0 = np.zeros(4) if initial_state is None else np.asarray(initial_state, float).ravel()
+    options = {"transient": int(transient), "samples": int(samples), "tol": float(tol),
+               "max_period": int(max_period)}
+    func = functools.partial(_branch, params=params, excitation=excitation, name=parameter,
+                             initial_state=tuple(state0), follow=bool(follow), options=options)
+    if follow:
+        tasks = [tuple(xs) if d == "up" else tuple(xs[::-1]) for d in dirs]
+    else:
+        tasks = [(float(v),) for v in xs]
+    chunks = run_tasks(func, tasks, n_workers=n_workers, client=client, checkpoint=checkpoint,
+                       progress=progress, chunk_size=1, desc="bifurcation")
+    if follow:
+        per_dir = {d: (recs if d == "up" else recs[::-1]) for d, recs in zip(dirs, chunks,
+                                                                             strict=True)}
+    else:
+        per_dir = {"up": [c[0] for c in chunks]}
+    n, m = xs.size, int(samples)
+    data = {name: np.full((len(dirs), n, m), np.nan) for name in BOUNDED_NAMES}
+    scalars = {k: np.full((len(dirs), n), np.nan) for k in
+               ("average_velocity", "forward_impacts", "backward_impacts", "stick_phases",
+                "stuck_fraction")}
+    period = np.zeros((len(dirs), n), dtype=np.int64)
+    ok = np.zeros((len(dirs), n), dtype=bool)
+    for a, d in enumerate(dirs):
+        for i, rec in enumerate(per_dir[d]):
+            for c, name in enumerate(BOUNDED_NAMES):
+                data[name][a, i] = rec["samples"][:, c]
+            scalars["average_velocity"][a, i] = rec["average_velocity"]
+            scalars["forward_impacts"][a, i] = rec["forward"]
+            scalars["backward_impacts"][a, i] = rec["backward"]
+            scalars["stick_phases"][a, i] = rec["stick"]
+            scalars["stuck_fraction"][a, i] = rec["stuck_fraction"]
+            period[a, i] = rec["period"]
+            ok[a, i] = rec["ok"]
+    units = {"X_r": "m", "V_r": "m/s", "V_c": "m/s"}
+    ds = xr.Dataset(
+        {
+            **{name: (("direction", "value", "sample"), data[name],
+                      {"units": units[name], "long_name": f"stroboscopic samples of {name}"})
+               for name in BOUNDED_NAMES},
+            "period": (("direction", "value"), period, {"long_name": "period k (0: none)"}),
+            "average_velocity": (("direction", "value"), scalars["average_velocity"],
+                                 {"units": "m/s", "long_name": "Eq. (1)"}),
+            "forward_impacts": (("direction", "value"), scalars["forward_impacts"],
+                                {"units": "1/period"}),
+            "backward_impacts": (("direction", "value"), scalars["backward_impacts"],
+                                 {"units": "1/period"}),
+            "stick_phases": (("direction", "value"), scalars["stick_phases"],
+                             {"units": "1/period"}),
+            "stuck_fraction": (("direction", "value"), scalars["stuck_fraction"]),
+            "success": (("direction", "value"), ok),
+        },
+        coords={"direction": dirs, "value": ("value", xs, {"units": parameter_unit(parameter),
+                                                          "long_name": parameter}),
+                "sample": np.arange(m)},
+        attrs={
+            "title": "bifurcation diagram (vibrocapsule.analysis.bifurcation)",
+            "parameter": parameter,
+            "follow": int(bool(follow)),
+            "params": json.dumps(params.to_dict()),
+            "excitation": json.dumps({"P_d": excitation.P_d, "f": excitation.f,
+                                      "D": excitation.D}),
+            "options": json.dumps(options),
+            "initial_state": state0.tolist(),
+        },
+    )
+    return BifurcationResult(parameter, ds, params, excitation)

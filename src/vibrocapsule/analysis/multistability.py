@@ -1,0 +1,278 @@
+"""Multistability along parameter sweeps: several initial conditions per point.
+
+Section 4.1 reports that in the grey band of Fig. 6(a) (Case 1,
+``P_d = 183.3 mN``, ``D = 0.5``) a period-1 forward motion coexists with a
+period-1 motion with no progression. A sweep that starts every point from
+rest, or follows one attractor, sees only one of them. :func:`multistability_sweep`
+settles every grid point of any sweep (the symbols of
+:mod:`vibrocapsule.studies.grid`) from a set of initial conditions, matches
+the attractors reached with :class:`~vibrocapsule.analysis.signature.AttractorCatalogue`
+and reports, per point, how many distinct attractors there are, their
+velocities, periods and impact counts and the fraction of the initial
+conditions reaching each. Every (point, initial condition) pair is a task of
+:func:`vibrocapsule.studies.executor.run_tasks` (parallel, resumable).
+
+Examples
+--------
+>>> from vibrocapsule import PWMExcitation, get_preset
+>>> from vibrocapsule.analysis.multistability import coexisting_attractors
+>>> found = coexisting_attractors(get_preset("case1"), PWMExcitation(0.1833, 16.0, 0.5),
+...                               n_workers=1)
+>>> sorted(a.signature.kind for a in found)
+['forward', 'stationary']
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ParameterError
+from ..parameters import CapsuleParameters, PWMExcitation
+from .basins import Attractor, default_range, plane_states, study_key
+from .periodicity import DEFAULT_MAX_PERIOD, DEFAULT_TOLERANCE
+from .poincare import state_scales
+from .signature import (
+    DEFAULT_CHUNK,
+    DEFAULT_HORIZON,
+    DEFAULT_MATCH_TOLERANCE,
+    DEFAULT_TRANSIENT,
+    AttractorCatalogue,
+    motion_signature,
+)
+
+#: Default initial-condition grid per axis (X_r, V_r, capsule at rest), plus rest itself.
+DEFAULT_IC_GRID = 4
+
+
+def default_initial_states(params: CapsuleParameters, excitation: PWMExcitation,
+                           n: int = DEFAULT_IC_GRID) -> np.ndarray:
+    """Rest plus an ``n x n`` grid of ``(X_r, V_r)`` with the capsule at rest.
+
+    The grid spans :func:`~vibrocapsule.analysis.basins.default_range` (the
+    plane of Fig. 8), so it scales with the gaps and the frequency.
+
+    Returns
+    -------
+    ndarray, shape (1 + n * n, 4)
+        ``(X_m, X_c, V_m, V_c)``, rest first. [SI]
+    """
+    xs = np.linspace(*default_range("X_r", params, excitation), int(n))
+    vs = np.linspace(*default_range("V_r", params, excitation), int(n))
+    grid = plane_states("X_r", xs, "V_r", vs).reshape(-1, 4)
+    return np.concatenate([np.zeros((1, 4)), grid])
+
+
+def _settle_task(task, *, params, excitation, names, options):
+    from ..studies.grid import point_inputs
+
+    values, state = task
+    p, e = point_inputs(params, excitation, names, values)
+    return motion_signature(p, e, np.asarray(state, dtype=float), **options)
+
+
+def _group(signatures, scales, match_tol):
+    """Attractors (label order) and the unsettled fraction of a list of signatures."""
+    cat = AttractorCatalogue(scales, tol=match_tol)
+    raw = np.array([cat.index(s) for s in signatures], dtype=np.int64)
+    perm = cat.relabel()
+    labels = np.where(raw >= 0, perm[np.maximum(raw, 0)] if perm.size else -1, -1)
+    n = max(len(signatures), 1)
+    found = [Attractor(i, s, float(np.sum(labels == i)) / n, int(np.sum(labels == i)))
+             for i, s in enumerate(cat.sorted_signatures())]
+    return found, float(np.sum(labels == -1)) / n
+
+
+def coexisting_attractors(
+    params: CapsuleParameters,
+    excitation: PWMExcitation,
+    initial_states=None,
+    *,
+    transient: int = DEFAULT_TRANSIENT,
+    horizon: int = DEFAULT_HORIZON,
+    chunk: int = DEFAULT_CHUNK,
+    tol: float = DEFAULT_TOLERANCE,
+    max_period: int = DEFAULT_MAX_PERIOD,
+    match_tol: float = DEFAULT_MATCH_TOLERANCE,
+    n_workers: int | None = None,
+    client=None,
+    progress: bool | None = None,
+) -> list[Attractor]:
+    """Distinct attractors reached from ``initial_states`` at one operating point.
+
+    Parameters
+    ----------
+    initial_states : array_like, shape (m, 4), optional
+        Default :func:`default_initial_states`.
+
+    Returns
+    -------
+    list of Attractor
+        In label order (fastest forward first); ``fraction`` is the share of
+        the initial conditions reaching each.
+    """
+    res = multistability_sweep(params, excitation, {"f": [excitation.f]},
+                               initial_states=initial_states, transient=transient,
+                               horizon=horizon, chunk=chunk, tol=tol, max_period=max_period,
+                               match_tol=match_tol, n_workers=n_workers, client=client,
+                               progress=progress)
+    return res.attractors[0]
+
+
+@dataclass(frozen=True)
+class MultistabilityResult:
+    """Coexisting attractors at every point of a sweep.
+
+    Attributes
+    ----------
+    names : tuple of str
+        Swept symbols.
+    axes : dict of ndarray
+        Values of each symbol.
+    attractors : list of list of Attractor
+        Per grid point (C order over ``axes``), in label order.
+    unsettled : ndarray
+        Fraction of initial conditions not settled within the horizon, per point.
+    n_initial : int
+        Initial conditions per point.
+    """
+
+    names: tuple[str, ...]
+    axes: dict
+    attractors: list
+    unsettled: np.ndarray
+    n_initial: int
+    definition: dict
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        return tuple(len(self.axes[n]) for n in self.names)
+
+    def n_attractors(self) -> np.ndarray:
+        """Number of distinct attractors at each grid point."""
+        return np.array([len(a) for a in self.attractors]).reshape(self.shape)
+
+    def multistable_intervals(self) -> list[tuple[float, float]]:
+        """For a 1-D sweep: intervals of the swept symbol with two or more attractors."""
+        if len(self.names) != 1:
+            raise ParameterError("multistable_intervals needs a one-dimensional sweep")
+        from .bifurcation import _intervals
+
+        return _intervals(self.axes[self.names[0]], self.n_attractors() > 1)
+
+    def to_dataset(self):
+        """An :class:`xarray.Dataset` with the swept symbols and an ``attractor`` slot axis.
+
+        Per-attractor variables are NaN (period 0) in unused slots.
+        """
+        import xarray as xr
+
+        m = max([len(a) for a in self.attractors], default=0)
+        m = max(m, 1)
+        n = len(self.attractors)
+        fields = {k: np.full((n, m), np.nan) for k in
+                  ("average_velocity", "forward_impacts", "backward_impacts", "stick_phases",
+                   "fraction")}
+        period = np.zeros((n, m), dtype=np.int64)
+        for i, found in enumerate(self.attractors):
+            for a in found:
+                s = a.signature
+                fields["average_velocity"][i, a.label] = s.average_velocity
+                fields["forward_impacts"][i, a.label] = s.forward_impacts
+                fields["backward_impacts"][i, a.label] = s.backward_impacts
+                fields["stick_phases"][i, a.label] = s.stick_phases
+                fields["fraction"][i, a.label] = a.fraction
+                period[i, a.label] = s.period
+        dims = (*self.names, "attractor")
+        shp = (*self.shape, m)
+        units = {"average_velocity": "m/s", "forward_impacts": "1/period",
+                 "backward_impacts": "1/period", "stick_phases": "1/period", "fraction": "1"}
+        data = {k: (dims, v.reshape(shp), {"units": units[k]}) for k, v in fields.items()}
+        data["period"] = (dims, period.reshape(shp))
+        data["n_attractors"] = (self.names, self.n_attractors())
+        data["unsettled_fraction"] = (self.names, self.unsettled.reshape(self.shape))
+        return xr.Dataset(
+            data,
+            coords={**{k: self.axes[k] for k in self.names}, "attractor": np.arange(m)},
+            attrs={"title": "coexisting attractors (vibrocapsule.analysis.multistability)",
+                   "n_initial": self.n_initial, "definition": json.dumps(self.definition)},
+        )
+
+
+def multistability_sweep(
+    params: CapsuleParameters,
+    excitation: PWMExcitation,
+    grid: Mapping,
+    *,
+    initial_states=None,
+    transient: int = DEFAULT_TRANSIENT,
+    horizon: int = DEFAULT_HORIZON,
+    chunk: int = DEFAULT_CHUNK,
+    tol: float = DEFAULT_TOLERANCE,
+    max_period: int = DEFAULT_MAX_PERIOD,
+    match_tol: float = DEFAULT_MATCH_TOLERANCE,
+    n_workers: int | None = None,
+    client=None,
+    checkpoint=None,
+    progress: bool | None = None,
+) -> MultistabilityResult:
+    """Settle every point of a sweep from several initial conditions.
+
+    Parameters
+    ----------
+    params, excitation : CapsuleParameters, PWMExcitation
+    grid : mapping of symbol to values
+        As for :func:`vibrocapsule.studies.sweep.sweep`: ``{"f": "0.5:20:0.5"}``,
+        ``{"P_d": [...], "D": [...]}``, ... (SI).
+    initial_states : array_like, shape (m, 4), optional
+        Initial conditions used at every point; default
+        :func:`default_initial_states` at each point's own excitation
+        (``(X_r, V_r)`` ranges scale with ``f``).
+    transient, horizon, chunk, tol, max_period, match_tol
+        Settling and matching options (:mod:`~vibrocapsule.analysis.signature`).
+    n_workers, client, checkpoint, progress
+        Passed to :func:`vibrocapsule.studies.executor.run_tasks`.
+    """
+    import itertools
+
+    from ..studies.executor import run_tasks
+    from ..studies.grid import normalise_grid, point_inputs
+
+    axes = normalise_grid(grid)
+    names = tuple(axes)
+    points = list(itertools.product(*(axes[n].tolist() for n in names)))
+    fixed = None if initial_states is None else np.asarray(initial_states, float).reshape(-1, 4)
+    tasks, owners = [], []
+    for i, values in enumerate(points):
+        p, e = point_inputs(params, excitation, names, values)
+        ics = default_initial_states(p, e) if fixed is None else fixed
+        for s in ics:
+            tasks.append((tuple(values), tuple(map(float, s))))
+            owners.append(i)
+    options = {"transient": int(transient), "horizon": int(horizon), "chunk": int(chunk),
+               "tol": float(tol), "max_period": int(max_period)}
+    definition = {"params": params.to_dict(),
+                  "excitation": [excitation.P_d, excitation.f, excitation.D],
+                  "grid": {k: v.tolist() for k, v in axes.items()},
+                  "initial_states": None if fixed is None else fixed.tolist(),
+                  "options": options, "match_tol": float(match_tol)}
+    func = functools.partial(_settle_task, params=params, excitation=excitation, names=names,
+                             options=options)
+    sigs = run_tasks(func, tasks, n_workers=n_workers, client=client, checkpoint=checkpoint,
+                     progress=progress, key=study_key("multistability", definition),
+                     desc="multistability")
+    per_point: list[list] = [[] for _ in points]
+    for owner, s in zip(owners, sigs, strict=True):
+        per_point[owner].append(s)
+    found, unsettled = [], []
+    for values, group in zip(points, per_point, strict=True):
+        p, e = point_inputs(params, excitation, names, values)
+        a, u = _group(group, state_scales(p, e), match_tol)
+        found.append(a)
+        unsettled.append(u)
+    n_ic = len(tasks) // max(len(points), 1)
+    return MultistabilityResult(names, axes, found, np.asarray(unsettled), n_ic, definition)
