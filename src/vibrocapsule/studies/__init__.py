@@ -1,11 +1,29 @@
 """Parameter studies (Section 4): sweeps, optimisation, and the paper's figures.
 
-:mod:`~vibrocapsule.studies.executor` is the parallel, resumable layer shared
-with the nonlinear-dynamics analyses.
+* :func:`sweep` / :func:`sweep_to_file`: Eqs. (1)-(4) over a grid of any
+  symbols, as an :class:`xarray.Dataset` (NetCDF on disk), parallel and resumable.
+* :func:`optimise`: the four optima of Fig. 14 (fastest and most efficient,
+  forward and backward) within bounds.
+* :func:`reproduce`: Figs. 6, 9, 11, 13 and 14 and a report comparing the
+  paper's numerical claims with the model.
+* :mod:`~vibrocapsule.studies.executor`: the parallel, resumable layer
+  (:func:`run_tasks`) shared with the nonlinear-dynamics analyses.
 """
 
 from __future__ import annotations
 
 from .executor import run_tasks
+from .grid import SYMBOLS, parse_values
+from .sweep import VARIABLES, load_study, save_study, study_key, sweep, sweep_to_file
 
-__all__ = ["run_tasks"]
+__all__ = [
+    "SYMBOLS",
+    "VARIABLES",
+    "load_study",
+    "parse_values",
+    "run_tasks",
+    "save_study",
+    "study_key",
+    "sweep",
+    "sweep_to_file",
+]

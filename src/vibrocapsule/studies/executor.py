@@ -12,7 +12,10 @@ inputs, the results are bit-identical between the three.
 
 Tasks are sent to workers in *chunks* (``chunk_size`` tasks per message) so
 that the per-task overhead of pickling and scheduling stays small compared
-with a ~1 ms simulation. When ``checkpoint`` is a path, every finished chunk is
+with a ~1 ms simulation. A chunk takes every ``n_chunks``-th pending task
+(strided, not contiguous), so that a run of expensive neighbours (the low
+frequencies of a map) is shared among the chunks and the workers finish
+together. When ``checkpoint`` is a path, every finished chunk is
 appended to that file at once (length-prefixed, CRC-checked pickle records,
 flushed and fsynced), so a run stopped by Ctrl-C, ``kill`` or a crash loses
 nothing that had finished; rerunning the same call reads the file back and
@@ -66,7 +69,7 @@ _MAGIC = b"VCKPT001"
 _RECORD_HEADER = struct.Struct("<QI")  # payload length, CRC32 of the payload
 #: Target number of chunks per worker when ``chunk_size`` is not given: enough
 #: for load balancing and a smooth progress bar, few enough to keep overhead low.
-CHUNKS_PER_WORKER = 8
+CHUNKS_PER_WORKER = 16
 #: Upper bound on the default chunk size (tasks per message).
 MAX_DEFAULT_CHUNK = 256
 
@@ -253,7 +256,7 @@ def run_tasks(
     progress : bool, optional
         Show a tqdm progress bar; default only when stderr is a terminal.
     chunk_size : int, optional
-        Tasks per message to a worker; default ``ceil(pending / (8 workers))``,
+        Tasks per message to a worker; default ``ceil(pending / (16 workers))``,
         at most 256.
     key : str, optional
         Identity of the study stored in the checkpoint; default
@@ -300,7 +303,10 @@ def run_tasks(
             size = int(chunk_size)
             if size < 1:
                 raise VibrocapsuleError(f"`chunk_size` must be >= 1; got {chunk_size!r}")
-        chunks = [pending[i:i + size] for i in range(0, len(pending), size)]
+        n_chunks = math.ceil(len(pending) / size)
+        # strided chunks: neighbouring tasks (often of similar cost, e.g. the low
+        # frequencies of a grid) go to different chunks, so chunks cost alike
+        chunks = [pending[j::n_chunks] for j in range(n_chunks)]
         bar = _make_progress(progress, n, n - len(pending), desc)
 
         def finish(indices, values):

@@ -1,0 +1,451 @@
+"""Parameter sweeps: the performance indices of Eqs. (1)-(4) over a grid.
+
+:func:`sweep` evaluates :func:`~vibrocapsule.simulation.simulate` at every
+point of a grid of any symbols (the excitation's ``P_d``, ``f``, ``D`` and any
+physical parameter such as ``mu`` or ``k_2``), in parallel (all cores by
+default, or a Dask cluster), resumably (``checkpoint=``), and returns an
+:class:`xarray.Dataset` whose coordinates are the swept symbols and whose
+variables are the keys of ``simulate --json``. This is how Figs. 6, 9, 11, 13
+and 14 of the paper are computed.
+
+Initial conditions
+------------------
+``initial="rest"`` (default) starts every point from the same state (rest,
+all zero, or ``initial_state``). ``initial="follow"`` follows the attractor:
+along the fastest-varying (last) axis each point starts from the final state
+of its neighbour, first sweeping up (``branch="up"``) and then back down from
+the last point's final state (``branch="down"``), which reveals hysteresis
+and coexisting motions such as the grey band of Fig. 6(a). The model is
+invariant under a translation of both bodies, so a continued state is shifted
+to ``X_c = 0`` (``X_m`` keeps the relative displacement); after a failed
+point the next one starts from rest.
+
+Failed points (``status != 0``) keep their status code and have NaN indices.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+
+from ..core import codes
+from ..errors import DataFileError, ParameterError
+from ..parameters import CapsuleParameters, PWMExcitation
+from ..simulation import (
+    DEFAULT_EULER_STEPS,
+    DEFAULT_PERIODS,
+    DEFAULT_TRANSIENT_PERIODS,
+    METHODS,
+    simulate,
+)
+from .executor import CheckpointMismatchError, run_tasks
+from .grid import EXCITATION_SYMBOLS, normalise_grid, point_inputs
+
+__all__ = [
+    "INITIAL_MODES",
+    "VARIABLES",
+    "load_study",
+    "save_study",
+    "study_key",
+    "sweep",
+    "sweep_to_file",
+]
+
+#: Initial-condition modes of :func:`sweep`.
+INITIAL_MODES = ("rest", "follow")
+
+#: Output variables: name -> (units, description). The order is the record layout.
+VARIABLES: dict[str, tuple[str, str]] = {
+    "status": ("1", "0 when the run reached its end time, else a core.codes status"),
+    "average_velocity": ("m/s", "average capsule velocity over the window, Eq. (1)"),
+    "average_power": ("W", "average electrical power of the PWM drive, Eq. (3)"),
+    "efficiency": ("m/J", "energy efficiency, Eq. (4)"),
+    "forward_impacts_per_period": ("1", "entries into X_r > G_2 per period of the window"),
+    "backward_impacts_per_period": ("1", "entries into X_r < -G_3 per period of the window"),
+    "stuck_fraction": ("1", "fraction of the window with the capsule stuck (V_c = 0)"),
+    "stick_phases": ("1", "number of stick phases in the window"),
+    "final_X_m": ("m", "inner-mass displacement at the end of the run"),
+    "final_X_c": ("m", "capsule displacement at the end of the run"),
+    "final_V_m": ("m/s", "inner-mass velocity at the end of the run"),
+    "final_V_c": ("m/s", "capsule velocity at the end of the run"),
+}
+_N_VARS = len(VARIABLES)
+_FLOAT_NAN_WHEN_FAILED = ("average_velocity", "average_power", "efficiency",
+                          "forward_impacts_per_period", "backward_impacts_per_period",
+                          "stuck_fraction")
+#: Version of the task/record layout, part of every study key.
+_LAYOUT = "sweep-v1"
+
+
+# --------------------------------------------------------------------------- workers
+def _record(r) -> tuple:
+    """The output variables of one :class:`SimulationResult` (in :data:`VARIABLES` order)."""
+    na = r.periods
+    fs = r.final_state
+    return (r.status, r.average_velocity, r.average_power, r.efficiency,
+            r.impacts_forward / na, r.impacts_backward / na, r.stuck_fraction,
+            r.stick_phases, float(fs[0]), float(fs[1]), float(fs[2]), float(fs[3]))
+
+
+def _simulate(params, excitation, state0, opts):
+    n0, na, method, steps = opts
+    return simulate(params, excitation, transient_periods=n0, periods=na,
+                    initial_state=state0, method=method, steps_per_period=steps,
+                    record_events=False)
+
+
+def _run_point(task) -> tuple:
+    """Worker: one grid point from a fixed initial state."""
+    params, excitation, state0, opts = task
+    return _record(_simulate(params, excitation, state0, opts))
+
+
+def _continued(result) -> np.ndarray:
+    """Initial state for the next point of a follow sweep (shifted to ``X_c = 0``)."""
+    if not result.success:
+        return np.zeros(4)
+    x_m, x_c, v_m, v_c = result.final_state
+    return np.array([x_m - x_c, 0.0, v_m, v_c])
+
+
+def _run_line(task) -> tuple[list, list]:
+    """Worker: one line of a follow sweep, up then down along the last axis."""
+    points, state0, opts = task
+    up, down = [], []
+    state = np.asarray(state0, dtype=float)
+    for params, excitation in points:
+        r = _simulate(params, excitation, state, opts)
+        up.append(_record(r))
+        state = _continued(r)
+    for params, excitation in reversed(points):
+        r = _simulate(params, excitation, state, opts)
+        down.append(_record(r))
+        state = _continued(r)
+    down.reverse()
+    return up, down
+
+
+# --------------------------------------------------------------------------- definition
+def _check_inputs(params, excitation, method, initial, n0, na, steps, initial_state):
+    if not isinstance(params, CapsuleParameters):
+        raise ParameterError(f"`params` must be a CapsuleParameters; got {type(params).__name__}")
+    if not isinstance(excitation, PWMExcitation):
+        raise ParameterError(
+            f"`excitation` must be a PWMExcitation; got {type(excitation).__name__}"
+        )
+    if method not in METHODS:
+        raise ParameterError(f"unknown method {method!r}; valid methods are {', '.join(METHODS)}")
+    if initial not in INITIAL_MODES:
+        raise ParameterError(
+            f"unknown initial mode {initial!r}; valid modes are {', '.join(INITIAL_MODES)}"
+        )
+    for name, value, minimum in (("transient_periods", n0, 0), ("periods", na, 1),
+                                 ("steps_per_period", steps, 2)):
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
+            raise ParameterError(f"`{name}` must be an integer >= {minimum}; got {value!r}")
+    if initial_state is None:
+        return (0.0, 0.0, 0.0, 0.0)
+    state = np.asarray(initial_state, dtype=float).reshape(-1)
+    if state.shape != (4,) or not np.all(np.isfinite(state)):
+        raise ParameterError(
+            "`initial_state` must be four finite numbers (X_m, X_c, V_m, V_c); "
+            f"got {initial_state!r}"
+        )
+    return tuple(float(x) for x in state)
+
+
+def _definition(params, excitation, grid, n0, na, method, steps, initial, state0) -> dict:
+    base = {k: getattr(excitation, k) for k in EXCITATION_SYMBOLS if k not in grid}
+    return {
+        "layout": _LAYOUT,
+        "parameters": params.to_dict(),
+        "excitation": base,
+        "grid": {k: [float(v) for v in vals] for k, vals in grid.items()},
+        "transient_periods": int(n0),
+        "periods": int(na),
+        "method": method,
+        "steps_per_period": int(steps) if method == "euler" else None,
+        "initial": initial,
+        "initial_state": list(state0),
+    }
+
+
+def study_key(params: CapsuleParameters, excitation: PWMExcitation, grid: Mapping, *,
+              transient_periods: int = DEFAULT_TRANSIENT_PERIODS,
+              periods: int = DEFAULT_PERIODS, method: str = "exact",
+              steps_per_period: int = DEFAULT_EULER_STEPS, initial: str = "rest",
+              initial_state=None) -> str:
+    """SHA-256 of the study definition: what a resumed or reused study must match.
+
+    The definition is every input that changes a result: the full parameter
+    set, the excitation symbols that are not swept, the grid values, the
+    window ``(N_0, N_a)``, the method (and Euler's step), and the initial
+    conditions. The execution options (workers, Dask, chunks) are not part of
+    it because they do not change the results.
+    """
+    state0 = _check_inputs(params, excitation, method, initial, transient_periods, periods,
+                           steps_per_period, initial_state)
+    g = normalise_grid(grid)
+    d = _definition(params, excitation, g, transient_periods, periods, method,
+                    steps_per_period, initial, state0)
+    return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()
+
+
+# --------------------------------------------------------------------------- sweep
+def sweep(
+    params: CapsuleParameters,
+    excitation: PWMExcitation,
+    grid: Mapping[str, object],
+    *,
+    transient_periods: int = DEFAULT_TRANSIENT_PERIODS,
+    periods: int = DEFAULT_PERIODS,
+    method: str = "exact",
+    steps_per_period: int = DEFAULT_EULER_STEPS,
+    initial: str = "rest",
+    initial_state: Sequence[float] | None = None,
+    n_workers: int | None = None,
+    client=None,
+    checkpoint: str | os.PathLike | None = None,
+    progress: bool | None = None,
+    chunk_size: int | None = None,
+):
+    """Performance indices of Eqs. (1)-(4) at every point of a parameter grid.
+
+    Parameters
+    ----------
+    params : CapsuleParameters
+        Base physical constants; swept physical symbols replace theirs
+        (``params.replace(mu=...)``).
+    excitation : PWMExcitation
+        Base excitation; swept ``P_d``, ``f``, ``D`` replace its values.
+    grid : mapping of str to values
+        ``{symbol: values}``; values as in :func:`~vibrocapsule.studies.grid.parse_values`
+        (``"0.5:40:0.5"``, a list, an array). The dataset's dimensions follow
+        this order; the last axis varies fastest.
+    transient_periods, periods : int
+        ``N_0`` and ``N_a`` of every run (the paper does not state its window).
+    method : {"exact", "euler", "scipy"}
+        Solver of every run; ``steps_per_period`` is Euler's ``T / steps``.
+    initial : {"rest", "follow"}
+        Initial conditions (module docstring); ``"follow"`` adds a ``branch``
+        dimension with ``"up"`` and ``"down"``.
+    initial_state : sequence of 4 floats, optional
+        ``(X_m, X_c, V_m, V_c)`` used instead of rest [SI]: at every point with
+        ``"rest"``, at the first point of each line with ``"follow"``.
+    n_workers : int, optional
+        Local processes (default all cores; 1 = serial).
+    client : distributed.Client, optional
+        Run on this Dask cluster.
+    checkpoint : path-like, optional
+        Results log of :func:`~vibrocapsule.studies.executor.run_tasks`: a
+        rerun with the same arguments computes only what is missing.
+    progress : bool, optional
+        Progress bar (default: when stderr is a terminal).
+    chunk_size : int, optional
+        Grid points (or follow lines) per task message.
+
+    Returns
+    -------
+    xarray.Dataset
+        Coordinates named by the symbols; variables of :data:`VARIABLES`
+        (SI units in each variable's ``units``); attributes: the full
+        parameter set (``parameters``, JSON), the base excitation, the window
+        ``transient_periods`` / ``periods``, ``method``, ``initial``,
+        ``vibrocapsule_version`` and ``study_key``.
+
+    Raises
+    ------
+    ParameterError
+        On unknown symbols, malformed grids or invalid values (one line).
+    CheckpointMismatchError
+        If ``checkpoint`` holds another study.
+
+    Examples
+    --------
+    >>> from vibrocapsule import PWMExcitation, get_preset
+    >>> from vibrocapsule.studies import sweep
+    >>> ds = sweep(get_preset("case1"), PWMExcitation(0.2826, 9.0, 0.5),
+    ...            {"D": [0.2, 0.5]}, n_workers=1)
+    >>> ds.average_velocity.dims
+    ('D',)
+    """
+    state0 = _check_inputs(params, excitation, method, initial, transient_periods, periods,
+                           steps_per_period, initial_state)
+    g = normalise_grid(grid)
+    names = list(g)
+    shape = tuple(len(v) for v in g.values())
+    definition = _definition(params, excitation, g, transient_periods, periods, method,
+                             steps_per_period, initial, state0)
+    key = hashlib.sha256(json.dumps(definition, sort_keys=True).encode()).hexdigest()
+    opts = (int(transient_periods), int(periods), method, int(steps_per_period))
+    index = list(np.ndindex(*shape))
+    inputs = [point_inputs(params, excitation, names, [g[n][i] for n, i in zip(names, ix,
+                                                                             strict=True)])
+              for ix in index]
+    if initial == "rest":
+        tasks = [(p, e, state0, opts) for p, e in inputs]
+        records = run_tasks(_run_point, tasks, n_workers=n_workers, client=client,
+                            checkpoint=checkpoint, progress=progress, chunk_size=chunk_size,
+                            key=key, desc="sweep")
+        table = np.array(records, dtype=float).reshape(*shape, _N_VARS)
+        branch = None
+    else:
+        n_line = shape[-1]
+        lines = [inputs[i:i + n_line] for i in range(0, len(inputs), n_line)]
+        tasks = [(line, state0, opts) for line in lines]
+        out = run_tasks(_run_line, tasks, n_workers=n_workers, client=client,
+                        checkpoint=checkpoint, progress=progress, chunk_size=chunk_size or 1,
+                        key=key, desc="sweep (follow)")
+        up = np.array([rec for u, _ in out for rec in u], dtype=float).reshape(*shape, _N_VARS)
+        dn = np.array([rec for _, d in out for rec in d], dtype=float).reshape(*shape, _N_VARS)
+        table = np.stack([up, dn])
+        branch = ["up", "down"]
+    return _to_dataset(table, g, branch, definition, key)
+
+
+def _to_dataset(table, g, branch, definition, key):
+    import xarray as xr
+
+    from .. import __version__
+
+    dims = (["branch"] if branch is not None else []) + list(g)
+    coords = {n: (n, np.asarray(v, dtype=float)) for n, v in g.items()}
+    if branch is not None:
+        coords["branch"] = ("branch", np.array(branch, dtype=object))
+    status = table[..., 0].astype(np.int64)
+    failed = status != codes.STATUS_OK
+    data = {}
+    for k, name in enumerate(VARIABLES):
+        values = table[..., k]
+        if name in ("status", "stick_phases"):
+            arr = values.astype(np.int64)
+        else:
+            arr = values.copy()
+            if name in _FLOAT_NAN_WHEN_FAILED:
+                arr[failed] = np.nan
+        units, desc = VARIABLES[name]
+        data[name] = (dims, arr, {"units": units, "long_name": desc})
+    ds = xr.Dataset(data, coords=coords)
+    units = {"P_d": "N", "f": "Hz", "D": "1"}
+    for n in g:
+        ds[n].attrs["units"] = units.get(n, _physical_unit(n))
+    ds.attrs.update({
+        "title": "vibrocapsule parameter study (Eqs. (1)-(4) over a grid)",
+        "parameters": json.dumps(definition["parameters"]),
+        "excitation": json.dumps(definition["excitation"]),
+        "swept": ",".join(g),
+        "transient_periods": definition["transient_periods"],
+        "periods": definition["periods"],
+        "method": definition["method"],
+        "steps_per_period": definition["steps_per_period"] or 0,
+        "initial": definition["initial"],
+        "initial_state": json.dumps(definition["initial_state"]),
+        "vibrocapsule_version": __version__,
+        "study_key": key,
+    })
+    return ds
+
+
+def _physical_unit(name: str) -> str:
+    from ..parameters import PHYSICAL_FIELDS
+
+    for spec in PHYSICAL_FIELDS:
+        if spec.name == name:
+            return spec.unit or "1"
+    return "1"
+
+
+# --------------------------------------------------------------------------- files
+def save_study(ds, path: str | os.PathLike) -> Path:
+    """Write a study to NetCDF (engine h5netcdf) atomically (temporary file, then rename)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        ds.to_netcdf(tmp, engine="h5netcdf")
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    return path
+
+
+def load_study(path: str | os.PathLike):
+    """Read a study written by :func:`save_study` (loaded into memory, file closed).
+
+    Raises
+    ------
+    DataFileError
+        If the file does not exist or is not a vibrocapsule study.
+    """
+    import xarray as xr
+
+    path = Path(path)
+    if not path.is_file():
+        raise DataFileError(f"{path}: no such study file")
+    try:
+        with xr.open_dataset(path, engine="h5netcdf") as ds:
+            out = ds.load()
+    except (OSError, ValueError) as exc:
+        raise DataFileError(f"{path}: not a readable NetCDF study ({exc})") from None
+    if "study_key" not in out.attrs:
+        raise DataFileError(f"{path}: not a vibrocapsule study (no study_key attribute)")
+    if "branch" in out.coords:
+        out = out.assign_coords(branch=[str(b) for b in out["branch"].values])
+    return out
+
+
+def checkpoint_path(out: str | os.PathLike) -> Path:
+    """The checkpoint file kept next to ``out`` while a study runs (``out.partial``)."""
+    out = Path(out)
+    return out.with_name(out.name + ".partial")
+
+
+def sweep_to_file(params: CapsuleParameters, excitation: PWMExcitation, grid: Mapping,
+                  out: str | os.PathLike, **kwargs):
+    """Run :func:`sweep` into ``out`` (NetCDF), resumably; reuse a finished identical study.
+
+    While running, finished points are checkpointed in ``out.partial``; a rerun
+    with the same arguments resumes from it. If ``out`` already holds the same
+    study (same :func:`study_key`) it is loaded and nothing is computed; if it
+    holds a different study, nothing is overwritten.
+
+    Returns
+    -------
+    ds : xarray.Dataset
+    computed : bool
+        False when ``out`` already held this study.
+
+    Raises
+    ------
+    CheckpointMismatchError
+        If ``out`` or ``out.partial`` holds a different study.
+    """
+    window = {k: kwargs[k] for k in ("transient_periods", "periods", "method",
+                                     "steps_per_period", "initial", "initial_state")
+              if k in kwargs}
+    key = study_key(params, excitation, grid, **window)
+    out = Path(out)
+    if out.exists():
+        try:
+            old = load_study(out)
+        except DataFileError:
+            raise CheckpointMismatchError(
+                f"{out} exists and is not a vibrocapsule study; refusing to overwrite it"
+            ) from None
+        if old.attrs.get("study_key") == key:
+            return old, False
+        raise CheckpointMismatchError(
+            f"{out} holds a different study (other arguments); rerun with the original "
+            "arguments, or choose another --out"
+        )
+    ckpt = checkpoint_path(out)
+    ds = sweep(params, excitation, grid, checkpoint=ckpt, **kwargs)
+    save_study(ds, out)
+    ckpt.unlink(missing_ok=True)
+    return ds, True
