@@ -29,6 +29,12 @@ def register(sub) -> None:
                    help=f"Euler steps per period (default {DEFAULT_EULER_STEPS})")
     p.add_argument("--json", action="store_true", help="print one JSON object (SI units)")
     p.add_argument("--plot", metavar="FILE.png", help="write a Fig. 7-style time history")
+    p.add_argument("--panels", metavar="LIST", default=None,
+                   help="comma-separated panels of --plot, top to bottom: force, acceleration, "
+                        "displacement, relative, velocity, and phase (a phase portrait X_r-V_r "
+                        "with the impact boundaries; default force,acceleration,displacement)")
+    p.add_argument("--periods-shown", type=int, default=5, metavar="N",
+                   help="periods drawn by --plot (default 5)")
     p.set_defaults(handler=run)
 
 
@@ -41,9 +47,17 @@ def run(args: argparse.Namespace) -> int:
                       periods=args.periods, initial_state=initial, method=args.method,
                       steps_per_period=args.steps_per_period, record_events=False)
     if args.plot:
-        result.plot(args.plot)
+        from ..plotting.dynamics import plot_run
+
+        panels = [x.strip() for x in args.panels.split(",")] if args.panels else None
+        kwargs = {"panels": panels} if panels else {}
+        plot_run(result, args.plot, periods_shown=args.periods_shown, **kwargs)
     if args.json:
-        print(json.dumps(result.to_dict()))
+        from ..analysis.periodicity import period_of_result
+
+        out = result.to_dict()
+        out["period"] = period_of_result(result)
+        print(json.dumps(out))
     else:
         print(format_summary(result))
         if args.plot:
