@@ -1,0 +1,115 @@
+"""Basins of attraction and coexisting attractors (Fig. 8, grey band of Fig. 6).
+
+Oracles: the event log of each attractor found (impacts counted directly, the
+capsule never moving for the stationary motion); counting the label array;
+the nesting of a coarse grid in a refined one; re-reading the NetCDF file.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from vibrocapsule import PWMExcitation, get_preset, simulate
+from vibrocapsule.analysis.basins import basins_of_attraction, plane_states
+from vibrocapsule.analysis.multistability import coexisting_attractors, multistability_sweep
+from vibrocapsule.analysis.poincare import full_state
+from vibrocapsule.errors import ParameterError
+
+CASE1 = get_preset("case1")
+#: Fig. 8: Case 1, P_d = 183.3 mN, D = 0.5, f = 16 Hz.
+FIG8 = PWMExcitation(P_d=0.1833, f=16.0, D=0.5)
+#: What the model shows at Fig. 8's settings (pinned; SI): the period-1 forward motion.
+FIG8_FORWARD_VELOCITY = 1.8604e-3  # m/s, +-1e-7
+
+
+@pytest.fixture(scope="module")
+def coarse():
+    return basins_of_attraction(CASE1, FIG8, resolution=(9, 7), n_workers=1)
+
+
+def test_fig8_two_coexisting_motions():
+    found = coexisting_attractors(CASE1, FIG8, n_workers=1)
+    assert len(found) == 2
+    fwd, still = found
+    assert fwd.signature.kind == "forward" and still.signature.kind == "stationary"
+    assert fwd.signature.period == 1 and still.signature.period == 1
+    assert fwd.signature.average_velocity == pytest.approx(FIG8_FORWARD_VELOCITY, abs=1e-7)
+    # event-log oracle: the forward motion impacts both constraints every period ...
+    T = FIG8.period
+    r = simulate(CASE1, FIG8, transient_periods=0, periods=4,
+                 initial_state=full_state(fwd.signature.point))
+    for kind in ("forward_enter", "backward_enter"):
+        per = np.bincount(np.floor(r.events.of_kind(kind) / T + 1e-12).astype(int),
+                          minlength=4)[:4]
+        assert per.tolist() == [1, 1, 1, 1]
+    # ... and the stationary one never touches them and never moves the capsule
+    r = simulate(CASE1, FIG8, transient_periods=0, periods=4,
+                 initial_state=full_state(still.signature.point))
+    names = set(r.events.names)
+    assert not names & {"forward_enter", "backward_enter", "slip_forward", "slip_backward"}
+    assert np.all(r.strobe[:, 1] == 0.0) and np.all(r.strobe[:, 3] == 0.0)
+
+
+def test_fractions_and_unsettled_sum_to_one(coarse):
+    for b in (coarse, basins_of_attraction(CASE1, FIG8, resolution=(6, 5), transient=3,
+                                           horizon=3, n_workers=1)):
+        labels = b.labels
+        total = sum(a.fraction for a in b.attractors) + b.unsettled_fraction
+        assert total == pytest.approx(1.0, abs=1e-12)
+        for a in b.attractors:
+            assert a.count == int(np.sum(labels == a.label))
+        assert b.unsettled_fraction == pytest.approx(np.mean(labels == -1))
+    short = b  # a 3-period horizon cannot settle everything
+    assert short.unsettled_fraction > 0
+
+
+def test_labels_stable_under_grid_refinement(coarse):
+    fine = basins_of_attraction(CASE1, FIG8, resolution=(17, 13), n_workers=2)
+    assert [a.signature.kind for a in fine.attractors] == [a.signature.kind
+                                                          for a in coarse.attractors]
+    np.testing.assert_array_equal(fine.labels[::2, ::2], coarse.labels)
+    assert set(np.unique(coarse.labels).tolist()) == {0, 1}
+
+
+def test_netcdf_roundtrip_and_json(coarse, tmp_path):
+    path = coarse.to_netcdf(tmp_path / "b.nc")
+    ds = xr.open_dataset(path, engine="h5netcdf")
+    np.testing.assert_array_equal(ds["label"].values, coarse.labels)
+    np.testing.assert_allclose(ds["average_velocity"].values,
+                               [a.signature.average_velocity for a in coarse.attractors])
+    ds.close()
+    d = coarse.to_dict()
+    assert set(d["attractors"][0]) >= {"label", "period", "average_velocity",
+                                       "impacts_per_period", "fraction", "point"}
+    assert set(d["attractors"][0]["point"]) >= {"X_r", "V_r", "V_c"}
+
+
+def test_checkpoint_resume(tmp_path):
+    ck = tmp_path / "b.ckpt"
+    a = basins_of_attraction(CASE1, FIG8, resolution=4, n_workers=1, checkpoint=ck)
+    b = basins_of_attraction(CASE1, FIG8, resolution=4, n_workers=1, checkpoint=ck)
+    np.testing.assert_array_equal(a.labels, b.labels)
+
+
+def test_plane_states_any_two_coordinates():
+    s = plane_states("X_r", [0.001], "V_r", [0.2], base_state=[0, 0.01, 0, 0.05])
+    np.testing.assert_allclose(s[0, 0], [0.011, 0.01, 0.25, 0.05])
+    s = plane_states("X_m", [0.003], "X_c", [0.001])
+    np.testing.assert_allclose(s[0, 0], [0.003, 0.001, 0.0, 0.0])
+    s = plane_states("X_r", [0.002], "X_m", [0.003])
+    np.testing.assert_allclose(s[0, 0], [0.003, 0.001, 0.0, 0.0])
+    with pytest.raises(ParameterError):
+        plane_states("X_r", [0], "X_r", [0])
+    with pytest.raises(ParameterError):
+        plane_states("X_q", [0], "V_r", [0])
+
+
+def test_multistability_sweep_marks_the_grey_band():
+    r = multistability_sweep(CASE1, FIG8, {"f": [10.0, 16.0, 19.0]}, n_workers=2)
+    assert r.n_attractors().tolist() == [1, 2, 1]
+    assert r.multistable_intervals() == [(16.0, 16.0)]
+    ds = r.to_dataset()
+    v = ds["average_velocity"].sel(f=16.0).values
+    assert v[0] == pytest.approx(FIG8_FORWARD_VELOCITY, abs=1e-7) and v[1] == 0.0
