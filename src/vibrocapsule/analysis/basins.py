@@ -177,6 +177,9 @@ class BasinResult:
     base_state : ndarray, shape (4,)
     options : dict
         Settling options (transient, horizon, chunk, tol, max_period).
+    periods_run : ndarray of int, shape (len(y), len(x))
+        Periods simulated for each initial condition (settling plus measuring;
+        the horizon for unsettled ones): a map of the transient's length.
     """
 
     params: CapsuleParameters
@@ -189,6 +192,7 @@ class BasinResult:
     attractors: list[Attractor]
     base_state: np.ndarray
     options: dict = field(default_factory=dict)
+    periods_run: np.ndarray | None = None
 
     @property
     def unsettled_fraction(self) -> float:
@@ -226,6 +230,10 @@ class BasinResult:
         for a in self.attractors:
             cycle[a.label, :a.signature.period] = a.signature.cycle
         sig = [a.signature for a in self.attractors]
+        extra = {}
+        if self.periods_run is not None:
+            extra["periods_run"] = ((self.y_name, self.x_name), self.periods_run,
+                                    {"long_name": "periods simulated (settle + measure)"})
         ds = xr.Dataset(
             {
                 "label": ((self.y_name, self.x_name), self.labels.astype(np.int64),
@@ -243,6 +251,7 @@ class BasinResult:
                 "fraction": ("attractor", np.array([a.fraction for a in self.attractors])),
                 "cycle": (("attractor", "cycle_point", "coordinate"), cycle,
                           {"units": "m, m/s, m/s"}),
+                **extra,
             },
             coords={
                 self.x_name: (self.x_name, self.x, {"units": _unit(self.x_name)}),
@@ -386,5 +395,8 @@ def assemble_basins(params, excitation, x, y, xs, ys, signatures, base, options,
     for lab, sig in enumerate(catalogue.sorted_signatures()):
         count = int(np.sum(labels == lab))
         attractors.append(Attractor(lab, sig, count / total if total else 0.0, count))
+    horizon = int(options.get("horizon", 0))
+    periods = np.array([horizon if s is None else s.periods_run for s in signatures],
+                       dtype=np.int64).reshape(labels.shape)
     return BasinResult(params, excitation, x, y, np.asarray(xs), np.asarray(ys), labels,
-                       attractors, np.asarray(base, dtype=float), dict(options))
+                       attractors, np.asarray(base, dtype=float), dict(options), periods)

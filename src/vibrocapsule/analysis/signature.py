@@ -25,6 +25,7 @@ Examples
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -102,6 +103,8 @@ class MotionSignature:
         smallest ``X_r`` comes first. [m, m/s, m/s]
     stuck_fraction : float
         Fraction of the cycle with the capsule stuck.
+    periods_run : int
+        Periods simulated to settle and measure (cost bookkeeping; not compared).
     """
 
     period: int
@@ -111,6 +114,7 @@ class MotionSignature:
     average_velocity: float
     cycle: np.ndarray
     stuck_fraction: float = 0.0
+    periods_run: int = 0
 
     @property
     def counts(self) -> tuple[int, int, int, int]:
@@ -275,7 +279,8 @@ def motion_signature(
     s = settle(params, excitation, initial_state, **settle_options)
     if not s.settled:
         return None
-    return measure_signature(params, excitation, s.point, s.period, cycles=cycles)
+    sig = measure_signature(params, excitation, s.point, s.period, cycles=cycles)
+    return dataclasses.replace(sig, periods_run=s.periods_run + sig.period * int(cycles))
 
 
 class AttractorCatalogue:
