@@ -134,6 +134,7 @@ def test_failed_run_reports_status_and_message(monkeypatch):
 
     monkeypatch.setattr(simulation, "EVENTS_PER_PERIOD_BUDGET", 1)
     monkeypatch.setattr(simulation, "EVENT_BUDGET_ALLOWANCE", 0)
+    monkeypatch.setattr(simulation, "EVENTS_PER_OSCILLATION", 0)
     r = simulate(get_preset("case1"), PWMExcitation(P_d=0.2826, f=9.0, D=0.2), periods=20,
                  transient_periods=0)
     assert not r.success

@@ -78,7 +78,8 @@ def run_scipy(p, P_d, f, D, state0, n_transient, n_window, t_out, *, rtol=1e-12,
 
     x, v = y[0] - y[1], y[2] - y[3]
     F_i = interaction_force_in_zone(0, x, v, P_d, p)
-    slip = 1 if y[3] > 0 else (-1 if y[3] < 0 else _rest_mode(F_i, P_f))
+    frictionless = P_f == 0.0  # F_f = 0 whatever V_c: no friction events (Eq. (7))
+    slip = 1 if (y[3] > 0 or frictionless) else (-1 if y[3] < 0 else _rest_mode(F_i, P_f))
     a_r = F_i / M_m
     zone = _zone_from_state(x, v, a_r, G_2, G_3)
     if y[3] == 0 and slip == 0:
@@ -128,7 +129,7 @@ def run_scipy(p, P_d, f, D, state0, n_transient, n_window, t_out, *, rtol=1e-12,
                 return interaction_force_in_zone(zone, yy[0] - yy[1], yy[2] - yy[3], F_e, p)
             funcs += [lambda t, yy, fi=fi: P_f - fi(yy), lambda t, yy, fi=fi: P_f + fi(yy)]
             kinds += [codes.EV_SLIP_BACKWARD, codes.EV_SLIP_FORWARD]
-        else:
+        elif not frictionless:
             funcs.append(lambda t, yy, s=mode_slip: s * yy[3])
             kinds.append(codes.EV_STICK)
         for fn in funcs:

@@ -27,9 +27,21 @@ from .parameters import CapsuleParameters, PWMExcitation
 DEFAULT_TRANSIENT_PERIODS = 50
 DEFAULT_PERIODS = 50
 DEFAULT_EULER_STEPS = 10_000
-#: Event budget of the exact solver per simulated period (plus a fixed allowance).
+#: Event budget of the exact solver per simulated period, plus a fixed allowance, plus
+#: EVENTS_PER_OSCILLATION per half-oscillation of the stiffest mode (so that a slow PWM
+#: with fast contact oscillations is not cut short).
 EVENTS_PER_PERIOD_BUDGET = 2_000
 EVENT_BUDGET_ALLOWANCE = 10_000
+EVENTS_PER_OSCILLATION = 20
+
+
+def event_budget(params: CapsuleParameters, excitation: PWMExcitation, n_periods: int) -> int:
+    """Largest number of events a run of ``n_periods`` may take before it is declared failed."""
+    m_eff = params.M_m * params.M_c / (params.M_m + params.M_c)
+    k_max = params.k_1 + max(params.k_2, params.k_3)
+    half_oscillations = math.sqrt(k_max / m_eff) * excitation.period / math.pi
+    per_period = EVENTS_PER_PERIOD_BUDGET + EVENTS_PER_OSCILLATION * half_oscillations
+    return int(min(per_period * n_periods + EVENT_BUDGET_ALLOWANCE, 2**62))
 
 STATE_NAMES = ("X_m", "X_c", "V_m", "V_c")
 DENSE_NAMES = ("X_m", "X_c", "V_m", "V_c", "A_m", "A_c", "F_e")
@@ -165,10 +177,10 @@ def _as_state(initial_state) -> np.ndarray:
     return state
 
 
-def _run_exact_method(p, exc, state0, n0, na, t_out, *, record_events=True, max_log=None,
-                      **_):
+def _run_exact_method(p, exc, state0, n0, na, t_out, *, params, record_events=True,
+                      max_log=None, **_):
     n_total = n0 + na
-    budget = EVENTS_PER_PERIOD_BUDGET * n_total + EVENT_BUDGET_ALLOWANCE
+    budget = event_budget(params, exc, n_total)
     cap = 0 if not record_events else (budget if max_log is None else int(max_log))
     cap = min(cap, 2_000_000)
     ev_time = np.empty(cap)
@@ -300,7 +312,7 @@ def simulate(
         t_out = np.minimum(t_out, t_end)
     p = params.as_array()
     status, summary, state, strobe, dense, log = METHODS[method](
-        p, excitation, state0, n0, na, t_out, steps_per_period=steps_per_period,
+        p, excitation, state0, n0, na, t_out, params=params, steps_per_period=steps_per_period,
         record_events=record_events, max_log=max_log,
     )
     return _assemble(params, excitation, method, status, summary, state, strobe, dense, log,

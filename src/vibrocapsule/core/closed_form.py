@@ -204,16 +204,19 @@ def monotone_breakpoints(a0, a1, a2, P, Q, sigma, q, lo, hi, out, work) -> int:
 
 @jit
 def first_crossing(a0, a1, a2, P, Q, sigma, q, lo, hi, at_start, tol, out, work) -> float:
-    """First time in ``[lo, hi]`` at which ``phi`` crosses from >= 0 to < 0.
+    """First time in ``[lo, hi]`` at which ``phi`` crosses from >= 0 to below ``-tol``.
 
     ``phi >= 0`` is the region where the current mode is valid. Returns -1 if
-    ``phi`` stays valid on ``[lo, hi]``.
+    ``phi`` stays above ``-tol`` on ``[lo, hi]``.
 
-    At the start of a segment (``at_start``) the state lies on the switching
-    surface of the event that began it, up to rounding. A first monotone piece
-    that dips below zero by no more than ``tol`` is then rounding, not an event;
-    one that dips further is an immediate event at ``lo`` (the vector field
-    points out of the mode, e.g. a tangent contact).
+    ``tol`` is a rounding allowance (a tiny multiple of the magnitude of the
+    terms of ``phi``): a monotone piece that dips below zero by no more than
+    ``tol`` is rounding, not an event. This matters on switching surfaces: after
+    an event, and at rest on a constraint surface, ``phi`` is zero up to
+    rounding. A decreasing piece that starts at or below zero and goes below
+    ``-tol`` is an immediate event at its start (the vector field points out of
+    the mode, e.g. a tangent contact). ``at_start`` is kept for callers that
+    want to know whether ``lo`` begins a segment; the rule is the same.
     """
     nb = monotone_breakpoints(a0, a1, a2, P, Q, sigma, q, lo, hi, out, work)
     a = lo
@@ -221,15 +224,9 @@ def first_crossing(a0, a1, a2, P, Q, sigma, q, lo, hi, at_start, tol, out, work)
     for i in range(nb + 1):
         b = out[i] if i < nb else hi
         fb = evaluate(b, a0, a1, a2, P, Q, sigma, q)
-        if fb < 0.0 and fb < fa:
-            if i == 0 and at_start and fa <= tol:
-                if fb < -tol:
-                    if fa > 0.0:
-                        return bracketed_root(a, b, fa, fb, a0, a1, a2, P, Q, sigma, q)
-                    return a
-            elif fa > 0.0:
+        if fb < -tol and fb < fa:
+            if fa > 0.0:
                 return bracketed_root(a, b, fa, fb, a0, a1, a2, P, Q, sigma, q)
-            else:
-                return a
+            return a
         a, fa = b, fb
     return -1.0

@@ -18,7 +18,11 @@ Switching functions (each ``>= 0`` while the mode is valid) are located with
   continuous there because the constraint force vanishes on the surface);
 * a capsule with ``V_c = 0`` sticks when ``|F_i| <= P_f`` (equality sticks) and
   otherwise slides in the direction of ``-F_i``;
-* a stuck capsule whose ``|F_i|`` only touches ``P_f`` stays stuck.
+* a stuck capsule whose ``|F_i|`` only touches ``P_f`` stays stuck;
+* without friction (``P_f = 0``) Eq. (7) gives ``F_f = 0`` whatever ``V_c``: the
+  capsule is always "sliding" (momentum conserved) and no friction event exists;
+* a switching function that dips below zero by less than a rounding allowance
+  (``1e-12`` of the magnitude of its terms) does not trigger an event.
 """
 
 from __future__ import annotations
@@ -261,7 +265,8 @@ def run_exact(
     # initial modes
     K, F_off = zone_stiffness_offset(0, p)
     F_i = F_e + F_off - K * x - c * v
-    if vc > 0.0:
+    frictionless = P_f == 0.0
+    if vc > 0.0 or frictionless:
         slip = 1
     elif vc < 0.0:
         slip = -1
@@ -356,7 +361,7 @@ def run_exact(
                                    tol, out, work)
                 if r >= 0.0 and (best < 0.0 or r < best):
                     best, best_kind = r, EV_SLIP_FORWARD
-            else:
+            elif not frictionless:
                 # s V_c = s (p0 - s P_f t - M_m V_r) / M >= 0
                 s = float(slip)
                 g0 = s * (p0 - M_m * a1) / M
