@@ -71,6 +71,10 @@ def test_labels_stable_under_grid_refinement(coarse):
                                                           for a in coarse.attractors]
     np.testing.assert_array_equal(fine.labels[::2, ::2], coarse.labels)
     assert set(np.unique(coarse.labels).tolist()) == {0, 1}
+    # the same grid visited in reverse order meets the attractors in another order
+    rev = basins_of_attraction(CASE1, FIG8, x_values=coarse.x[::-1], y_values=coarse.y[::-1],
+                               n_workers=1)
+    np.testing.assert_array_equal(rev.labels[::-1, ::-1], coarse.labels)
 
 
 def test_netcdf_roundtrip_and_json(coarse, tmp_path):

@@ -121,4 +121,6 @@ def test_cli_bifurcation_files_and_errors(tmp_path, capsys):
     assert png.stat().st_size > 1000
     assert main(["bifurcation", "--parameter", "nope", "--values", "1:2:1"]) == 2
     assert main(["basins", "--x", "X_r", "--y", "X_r", "--resolution", "2"]) == 2
+    assert main(["basins", "--horizon", "0", "--resolution", "2", "--workers", "1"]) == 2
+    assert main(["simulate", "--panels", "phase"]) == 2
     assert "error" in capsys.readouterr().err

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
 from vibrocapsule import PWMExcitation, get_preset, simulate
@@ -45,6 +47,15 @@ def test_detects_synthetic_period(k):
     # make the cycle points distinct so that the minimal period is k
     cycle[:, 0] += np.arange(k)
     y = np.tile(cycle, (60 // k + 2, 1))
+    assert detect_period(y, scales=np.ones(3)) == k
+
+
+@settings(max_examples=40, deadline=None)
+@given(k=st.integers(1, 12), phase=st.integers(0, 11), seed=st.integers(0, 2**31))
+def test_detects_any_period_from_any_phase(k, phase, seed):
+    cycle = np.random.default_rng(seed).uniform(-1, 1, size=(k, 3))
+    cycle[:, 0] = np.arange(k) + 0.5 * cycle[:, 0]  # distinct points: minimal period k
+    y = np.tile(cycle, (80 // k + 3, 1))[phase % k:]
     assert detect_period(y, scales=np.ones(3)) == k
 
 

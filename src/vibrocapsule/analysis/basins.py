@@ -44,6 +44,7 @@ from .signature import (
     DEFAULT_TRANSIENT,
     AttractorCatalogue,
     MotionSignature,
+    check_settle_options,
     motion_signature,
 )
 
@@ -369,6 +370,8 @@ def basins_of_attraction(
     ys = _as_axis(y_values, y_range or default_range(y, params, excitation), ny, y)
     base = np.zeros(4) if base_state is None else np.asarray(base_state, dtype=float).reshape(4)
     states = plane_states(x, xs, y, ys, base)
+    check_settle_options(transient=transient, horizon=horizon, chunk=chunk, tol=tol,
+                         max_period=max_period)
     options = {"transient": int(transient), "horizon": int(horizon), "chunk": int(chunk),
                "tol": float(tol), "max_period": int(max_period)}
     tasks = [tuple(map(float, s)) for s in states.reshape(-1, 4)]

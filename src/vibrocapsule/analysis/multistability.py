@@ -42,6 +42,7 @@ from .signature import (
     DEFAULT_MATCH_TOLERANCE,
     DEFAULT_TRANSIENT,
     AttractorCatalogue,
+    check_settle_options,
     motion_signature,
 )
 
@@ -253,6 +254,8 @@ def multistability_sweep(
         for s in ics:
             tasks.append((tuple(values), tuple(map(float, s))))
             owners.append(i)
+    check_settle_options(transient=transient, horizon=horizon, chunk=chunk, tol=tol,
+                         max_period=max_period)
     options = {"transient": int(transient), "horizon": int(horizon), "chunk": int(chunk),
                "tol": float(tol), "max_period": int(max_period)}
     definition = {"params": params.to_dict(),

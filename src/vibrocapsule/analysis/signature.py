@@ -175,6 +175,18 @@ def _canonical_cycle(points: np.ndarray) -> np.ndarray:
     return points[(np.arange(k) + start) % k].copy()
 
 
+def check_settle_options(*, transient, horizon, chunk, tol, max_period) -> None:
+    """Raise :class:`~vibrocapsule.errors.ParameterError` for invalid settling options."""
+    from ..errors import ParameterError
+
+    for name, value in (("transient", transient), ("horizon", horizon), ("chunk", chunk),
+                        ("max_period", max_period)):
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+            raise ParameterError(f"`{name}` must be an integer >= 1; got {value!r}")
+    if not (isinstance(tol, (int, float, np.floating)) and np.isfinite(tol) and tol > 0):
+        raise ParameterError(f"`tol` must be a finite number > 0; got {tol!r}")
+
+
 def settle(
     params: CapsuleParameters,
     excitation: PWMExcitation,
@@ -206,6 +218,8 @@ def settle(
     """
     from ..simulation import simulate
 
+    check_settle_options(transient=transient, horizon=horizon, chunk=chunk, tol=tol,
+                         max_period=max_period)
     need = required_samples(max_period)
     state = np.zeros(4) if initial_state is None else np.asarray(initial_state, dtype=float)
     scales = state_scales(params, excitation)
@@ -244,13 +258,21 @@ def measure_signature(
     counts of :func:`~vibrocapsule.simulate` (impacts, stick phases) over that
     whole run, divided by its number of periods; the average velocity is
     Eq. (1) over the same whole cycles.
+
+    Raises
+    ------
+    SimulationError
+        If the simulation fails (Zeno chattering, event budget).
     """
+    from ..errors import SimulationError
     from ..simulation import simulate
 
     k = int(period)
     n = k * int(cycles)
     r = simulate(params, excitation, transient_periods=0, periods=n,
                  initial_state=full_state(np.asarray(point, dtype=float)), record_events=False)
+    if not r.success:
+        raise SimulationError(r.message)
     pts = bounded_coordinates(r.strobe[:k])
     return MotionSignature(
         period=k,
@@ -269,17 +291,25 @@ def motion_signature(
     initial_state=None,
     **settle_options,
 ) -> MotionSignature | None:
-    """Settle from ``initial_state`` and return the attractor's signature (None if unsettled).
+    """Settle from ``initial_state`` and return the attractor's signature.
+
+    ``None`` when the motion is not periodic within the horizon or a
+    simulation failed (both become label -1 in basins).
 
     ``settle_options`` are those of :func:`settle` (``transient``, ``horizon``,
     ``chunk``, ``tol``, ``max_period``) plus ``cycles`` of
     :func:`measure_signature`.
     """
     cycles = settle_options.pop("cycles", DEFAULT_CYCLES)
+    from ..errors import SimulationError
+
     s = settle(params, excitation, initial_state, **settle_options)
     if not s.settled:
         return None
-    sig = measure_signature(params, excitation, s.point, s.period, cycles=cycles)
+    try:
+        sig = measure_signature(params, excitation, s.point, s.period, cycles=cycles)
+    except SimulationError:
+        return None
     return dataclasses.replace(sig, periods_run=s.periods_run + sig.period * int(cycles))
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 
+from ..errors import ParameterError
 from ..parameters import PWMExcitation
 from ..simulation import DEFAULT_EULER_STEPS, DEFAULT_PERIODS, DEFAULT_TRANSIENT_PERIODS, simulate
 from .common import MM, add_model_options, add_window_options, model_from_args, parse_state
@@ -40,6 +41,8 @@ def register(sub) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Handler of ``vibrocapsule simulate``."""
+    if args.panels and not args.plot:
+        raise ParameterError("--panels needs --plot FILE.png")
     params = model_from_args(args)
     excitation = PWMExcitation(P_d=args.amplitude, f=args.frequency, D=args.duty)
     initial = parse_state(args.initial) if args.initial else None
