@@ -7,6 +7,8 @@ the nesting of a coarse grid in a refined one; re-reading the NetCDF file.
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 import xarray as xr
@@ -117,3 +119,19 @@ def test_multistability_sweep_marks_the_grey_band():
     ds = r.to_dataset()
     v = ds["average_velocity"].sel(f=16.0).values
     assert v[0] == pytest.approx(FIG8_FORWARD_VELOCITY, abs=1e-7) and v[1] == 0.0
+
+
+def test_cli_multistability(tmp_path, capsys):
+    from vibrocapsule.cli import main
+
+    nc, png = tmp_path / "m.nc", tmp_path / "m.png"
+    assert main(["multistability", "--vary", "f=15:17:1", "--workers", "1", "--json",
+                 "--output", str(nc), "--plot", str(png)]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert [len(p["attractors"]) for p in out["points"]] == [2, 2, 2]
+    assert out["multistable_intervals"] == [[15.0, 17.0]]
+    ds = xr.open_dataset(nc, engine="h5netcdf")
+    assert ds["n_attractors"].values.tolist() == [2, 2, 2]
+    ds.close()
+    assert png.stat().st_size > 1000
+    assert main(["multistability", "--vary", "f"]) == 2

@@ -275,11 +275,10 @@ class BasinResult:
         return ds
 
     def to_netcdf(self, path) -> Path:
-        """Write :meth:`to_dataset` to NetCDF (engine h5netcdf)."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        self.to_dataset().to_netcdf(path, engine="h5netcdf")
-        return path
+        """Write :meth:`to_dataset` to NetCDF (engine h5netcdf, atomically)."""
+        from ..studies.sweep import save_study
+
+        return save_study(self.to_dataset(), path)
 
     def plot(self, path=None, **kwargs):
         """Figure in the style of Fig. 8 (:func:`vibrocapsule.plotting.dynamics.plot_basins`)."""

@@ -144,11 +144,10 @@ class BifurcationResult:
     excitation: PWMExcitation
 
     def to_netcdf(self, path) -> Path:
-        """Write the dataset to NetCDF (engine h5netcdf)."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        self.dataset.to_netcdf(path, engine="h5netcdf")
-        return path
+        """Write the dataset to NetCDF (engine h5netcdf, atomically)."""
+        from ..studies.sweep import save_study
+
+        return save_study(self.dataset, path)
 
     def to_dict(self) -> dict:
         """Summary for ``vibrocapsule bifurcation --json`` (SI units)."""

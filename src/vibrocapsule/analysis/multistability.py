@@ -165,6 +165,29 @@ class MultistabilityResult:
 
         return _intervals(self.axes[self.names[0]], self.n_attractors() > 1)
 
+    def to_dict(self) -> dict:
+        """JSON-ready summary: per grid point, the symbols' values and the attractors (SI)."""
+        points = []
+        grids = np.meshgrid(*(self.axes[n] for n in self.names), indexing="ij")
+        flat = [g.reshape(-1) for g in grids]
+        for i, found in enumerate(self.attractors):
+            points.append({
+                "values": {n: float(flat[j][i]) for j, n in enumerate(self.names)},
+                "attractors": [{"label": a.label, **a.signature.to_dict(),
+                                "fraction": a.fraction} for a in found],
+                "unsettled_fraction": float(self.unsettled[i]),
+            })
+        out = {"symbols": list(self.names), "n_initial": self.n_initial, "points": points}
+        if len(self.names) == 1:
+            out["multistable_intervals"] = [list(r) for r in self.multistable_intervals()]
+        return out
+
+    def plot(self, path=None, **kwargs):
+        """Velocities of the coexisting attractors against the swept symbol (Fig. 6 style)."""
+        from ..plotting.dynamics import plot_multistability
+
+        return plot_multistability(self, path, **kwargs)
+
     def to_dataset(self):
         """An :class:`xarray.Dataset` with the swept symbols and an ``attractor`` slot axis.
 

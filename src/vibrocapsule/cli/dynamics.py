@@ -12,6 +12,8 @@ import json
 import os
 from pathlib import Path
 
+import numpy as np
+
 from ..errors import ParameterError
 from ..parameters import PWMExcitation
 from .common import MM, add_model_options, model_from_args, parse_state
@@ -121,6 +123,27 @@ def register(sub) -> None:
     _add_parallel(b, checkpoint=True)
     b.set_defaults(handler=run_basins)
 
+    m = sub.add_parser(
+        "multistability", help="coexisting attractors along a sweep (grey band of Fig. 6)",
+        description="Settle every point of a sweep from several initial conditions (rest plus "
+                    "a grid of X_r, V_r with the capsule at rest) and report the distinct "
+                    "attractors and their velocities.")
+    add_model_options(m)
+    _add_excitation(m)
+    m.add_argument("--vary", action="append", required=True, metavar="NAME=SPEC",
+                   help="swept symbol and values in SI, e.g. f=0.5:20:0.25 (repeatable)")
+    m.add_argument("--ic-grid", type=int, default=None, metavar="N",
+                   help="initial conditions: rest plus an N x N grid of the basin plane "
+                        "(default 4)")
+    m.add_argument("--transient", type=int, default=SETTLE_TRANSIENT, metavar="N")
+    m.add_argument("--horizon", type=int, default=DEFAULT_HORIZON, metavar="N")
+    m.add_argument("--output", metavar="FILE.nc", help="write the result as NetCDF")
+    m.add_argument("--plot", metavar="FILE.png",
+                   help="velocities of the attractors against the swept symbol (1-D sweeps)")
+    m.add_argument("--json", action="store_true", help="print one JSON object (SI units)")
+    _add_parallel(m, checkpoint=True)
+    m.set_defaults(handler=run_multistability)
+
 
 def run_bifurcation(args: argparse.Namespace) -> int:
     """Handler of ``vibrocapsule bifurcation``."""
@@ -227,6 +250,75 @@ def format_basins(result, args) -> str:
     lines.append(f"  not settled within the horizon: {result.unsettled_fraction:.1%}")
     if args.output:
         lines.append(f"basins written to {args.output}")
+    if args.plot:
+        lines.append(f"figure written to {args.plot}")
+    return "\n".join(lines)
+
+
+def _grid(items) -> dict:
+    grid = {}
+    for item in items:
+        name, sep, spec = str(item).partition("=")
+        if not sep or not name.strip() or not spec.strip():
+            raise ParameterError(f"--vary expects NAME=SPEC (e.g. f=0.5:20:0.25); got {item!r}")
+        grid[name.strip()] = spec.strip()
+    return grid
+
+
+def run_multistability(args: argparse.Namespace) -> int:
+    """Handler of ``vibrocapsule multistability``."""
+    from ..analysis.multistability import default_initial_states, multistability_sweep
+
+    params = model_from_args(args)
+    excitation = PWMExcitation(P_d=args.amplitude, f=args.frequency, D=args.duty)
+    grid = _grid(args.vary)
+    initial = None
+    if args.ic_grid is not None:
+        if args.ic_grid < 1:
+            raise ParameterError(f"--ic-grid must be >= 1; got {args.ic_grid}")
+        if set(grid) & {"f", "G_2", "G_3"}:
+            raise ParameterError("--ic-grid with a swept f, G_2 or G_3: leave it out to use "
+                                 "the default grid scaled at each point")
+        initial = default_initial_states(params, excitation, args.ic_grid)
+    checkpoint = args.checkpoint
+    if checkpoint is None and args.output:
+        checkpoint = str(args.output) + ".ckpt"
+    result = multistability_sweep(params, excitation, grid, initial_states=initial,
+                                  transient=args.transient, horizon=args.horizon,
+                                  n_workers=args.workers, checkpoint=checkpoint,
+                                  progress=args.progress)
+    if args.output:
+        from ..studies.sweep import save_study
+
+        save_study(result.to_dataset(), args.output)
+        if checkpoint is not None and Path(checkpoint).exists():
+            os.remove(checkpoint)
+    if args.plot:
+        result.plot(args.plot)
+    if args.json:
+        print(json.dumps(result.to_dict()))
+    else:
+        print(format_multistability(result, args))
+    return 0
+
+
+def format_multistability(result, args) -> str:
+    """Readable summary of a multistability sweep."""
+    from ..plotting.dynamics import parameter_display
+
+    n = result.n_attractors()
+    lines = [f"vibrocapsule multistability: {' x '.join(result.names)}, {n.size} points, "
+             f"{result.n_initial} initial conditions per point",
+             f"  points with 1 attractor: {int(np.sum(n == 1))}, with 2 or more: "
+             f"{int(np.sum(n > 1))}, with none settled: {int(np.sum(n == 0))}"]
+    if len(result.names) == 1:
+        name = result.names[0]
+        scale, unit = parameter_display(name)
+        for lo, hi in result.multistable_intervals():
+            lines.append(f"  coexisting attractors for {name} in [{lo * scale:.4g}, "
+                         f"{hi * scale:.4g}] {unit}".rstrip())
+    if args.output:
+        lines.append(f"result written to {args.output}")
     if args.plot:
         lines.append(f"figure written to {args.plot}")
     return "\n".join(lines)

@@ -329,3 +329,37 @@ def plot_basins(result, path=None, *, phase_portraits: bool = True,
         axp.set_facecolor(col + "22" if col.startswith("#") else "white")
     fig.tight_layout()
     return _save(fig, path, plt)
+
+
+def plot_multistability(result, path=None):
+    """Average velocity of every attractor found against the swept symbol (Fig. 6 style).
+
+    Red dots: forward motions; black: stationary; orange: backward. Grey bands:
+    intervals with two or more coexisting attractors (the grey band of Fig. 6(a)).
+    Marker size grows with the share of initial conditions reaching the attractor.
+    """
+    from ..errors import ParameterError
+
+    if len(result.names) != 1:
+        raise ParameterError("plot_multistability needs a one-dimensional sweep")
+    plt = _pyplot(path)
+    name = result.names[0]
+    scale, unit = parameter_display(name)
+    x = result.axes[name] * scale
+    fig, ax = plt.subplots(figsize=(8, 4))
+    for xi, found in zip(x, result.attractors, strict=True):
+        for a in found:
+            ax.plot(xi, a.signature.average_velocity * 1e3, "o",
+                    color=MARKER_COLOURS[a.signature.kind], ms=2.5 + 4 * a.fraction)
+    for lo, hi in result.multistable_intervals():
+        ax.axvspan(lo * scale, hi * scale, color="0.85", zorder=0)
+    for kind, colour in MARKER_COLOURS.items():
+        ax.plot([], [], "o", color=colour, label=kind)
+    ax.legend(fontsize=8)
+    ax.set_xlabel(_label(name, unit))
+    ax.set_ylabel("V_avg [mm/s]")
+    ax.grid(alpha=0.3)
+    ax.set_title(f"coexisting attractors ({result.n_initial} initial conditions per point)",
+                 fontsize=9)
+    fig.tight_layout()
+    return _save(fig, path, plt)
