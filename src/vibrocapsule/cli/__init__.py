@@ -16,6 +16,7 @@ from ..errors import VibrocapsuleError
 #: Modules of this package that register subcommands, in help order.
 COMMAND_MODULES = (
     "simulate",
+    "studies",
     "dynamics",
 )
 

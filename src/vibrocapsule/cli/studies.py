@@ -1,0 +1,321 @@
+"""``vibrocapsule sweep | optimise | reproduce | plot``: parameter studies from the shell.
+
+``sweep`` takes the options of ``simulate`` where any value may be a grid
+``LO:HI:STEP`` (inclusive of HI) or a list ``a,b,c``, plus any physical
+parameter by its symbol (``--mu 0.2:0.35:0.01``, ``--k_2 15e3,20e3``), and
+writes a NetCDF study; rerunning the same command with the same ``--out``
+resumes an interrupted run (or reuses a finished one). ``optimise`` finds the
+four optimal operating points of Fig. 14 within bounds; ``reproduce``
+regenerates the paper's numerical figures and ``report.md``; ``plot`` draws
+a saved study (a curve for 1-D, a map for 2-D).
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import sys
+import time
+
+from ..errors import ParameterError
+from ..parameters import PWMExcitation
+from ..simulation import DEFAULT_EULER_STEPS, DEFAULT_PERIODS, DEFAULT_TRANSIENT_PERIODS
+from .common import MM, add_model_options, add_window_options, model_from_args, parse_state
+
+#: Excitation options of ``simulate`` and the symbol each sets.
+EXCITATION_OPTIONS = (("amplitude", "P_d", "0.2826", "PWM amplitude P_d [N]"),
+                      ("frequency", "f", "9", "PWM frequency f [Hz]"),
+                      ("duty", "D", "0.5", "duty cycle ratio D in (0, 1)"))
+
+
+def register(sub) -> None:
+    """Add the ``sweep``, ``optimise``, ``reproduce`` and ``plot`` subcommands."""
+    _register_sweep(sub)
+    _register_optimise(sub)
+    _register_reproduce(sub)
+    _register_plot(sub)
+
+
+def _add_execution_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="local worker processes (default all cores; 1 = serial)")
+    p.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                   help="run on this Dask scheduler (e.g. tcp://host:8786) instead")
+    bar = p.add_mutually_exclusive_group()
+    bar.add_argument("--progress", dest="progress", action="store_true", default=None,
+                     help="always show the progress bar (default: only on a terminal)")
+    bar.add_argument("--no-progress", dest="progress", action="store_false",
+                     help="never show the progress bar")
+
+
+@contextlib.contextmanager
+def _client(args):
+    """A ``distributed.Client`` for ``--scheduler``, closed afterwards (or None)."""
+    if not getattr(args, "scheduler", None):
+        yield None
+        return
+    try:
+        from distributed import Client
+    except ImportError:  # pragma: no cover - dask is a declared dependency
+        raise ParameterError("--scheduler needs the 'distributed' package") from None
+    try:
+        client = Client(args.scheduler, timeout="10s")
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise ParameterError(
+            f"cannot connect to Dask scheduler {args.scheduler!r}: {exc}"
+        ) from None
+    try:
+        yield client
+    finally:
+        client.close()
+
+
+# --------------------------------------------------------------------------- sweep
+def _register_sweep(sub) -> None:
+    from ..studies.grid import PHYSICAL_SYMBOLS
+
+    p = sub.add_parser(
+        "sweep", help="performance indices over a parameter grid (NetCDF)",
+        description="Eqs. (1)-(4) over a grid of excitation and physical parameters. Any value "
+                    "may be a grid LO:HI:STEP (inclusive of HI) or a list a,b,c; single values "
+                    "just set the parameter. Rerun the same command with the same --out to "
+                    "resume an interrupted study.",
+    )
+    add_model_options(p)
+    for opt, sym, default, text in EXCITATION_OPTIONS:
+        p.add_argument(f"--{opt}", dest=sym, default=default, metavar="SPEC",
+                       help=f"{text} (default {default})")
+    phys = p.add_argument_group("physical parameters (SI; by symbol, value or grid)")
+    for sym in PHYSICAL_SYMBOLS:
+        phys.add_argument(f"--{sym}", dest=sym, default=None, metavar="SPEC")
+    add_window_options(p, transient=DEFAULT_TRANSIENT_PERIODS, periods=DEFAULT_PERIODS)
+    p.add_argument("--method", choices=("exact", "euler", "scipy"), default="exact")
+    p.add_argument("--steps-per-period", type=int, default=DEFAULT_EULER_STEPS,
+                   help=f"Euler steps per period (default {DEFAULT_EULER_STEPS})")
+    p.add_argument("--initial", type=str, default=None, metavar="X_m,X_c,V_m,V_c",
+                   help="initial state [SI] (default rest, all zero)")
+    p.add_argument("--initial-mode", choices=("rest", "follow"), default="rest",
+                   help="rest: every point from --initial; follow: each point from its "
+                        "neighbour's final state along the follow axis, up then down")
+    p.add_argument("--follow-axis", metavar="SYMBOL", default=None,
+                   help="swept symbol that varies fastest (followed in follow mode; default the "
+                        "last swept in the order P_d, f, D, then Table 1's)")
+    p.add_argument("--out", required=True, metavar="FILE.nc", help="NetCDF study to write")
+    p.add_argument("--chunk-size", type=int, default=None, metavar="N",
+                   help="grid points per task message (default automatic)")
+    _add_execution_options(p)
+    p.add_argument("--json", action="store_true", help="print a JSON summary (SI units)")
+    p.set_defaults(handler=run_sweep)
+
+
+def grid_from_args(args: argparse.Namespace):
+    """Base model, base excitation and ``{symbol: spec}`` grid from ``sweep`` options."""
+    from ..studies.grid import EXCITATION_SYMBOLS, PHYSICAL_SYMBOLS, check_symbol, parse_values
+
+    params = model_from_args(args)
+    base_exc, base_phys, grid = {}, {}, {}
+    for sym in EXCITATION_SYMBOLS + PHYSICAL_SYMBOLS:
+        spec = getattr(args, sym, None)
+        if spec is None:
+            continue
+        values = parse_values(spec, name=sym)
+        if ":" in spec or "," in spec:
+            grid[sym] = values
+            if sym in EXCITATION_SYMBOLS:
+                base_exc[sym] = float(values[0])  # placeholder, replaced at every point
+        elif sym in EXCITATION_SYMBOLS:
+            base_exc[sym] = float(values[0])
+        else:
+            base_phys[sym] = float(values[0])
+    if base_phys:
+        params = params.replace(**base_phys)
+    excitation = PWMExcitation(**base_exc)
+    if not grid:
+        raise ParameterError("nothing to sweep: give at least one option a grid LO:HI:STEP "
+                             "or a list a,b,c")
+    if args.follow_axis is not None:
+        axis = check_symbol(args.follow_axis)
+        if axis not in grid:
+            raise ParameterError(f"--follow-axis {axis} is not swept; swept: {', '.join(grid)}")
+        grid[axis] = grid.pop(axis)
+    return params, excitation, grid
+
+
+def run_sweep(args: argparse.Namespace) -> int:
+    """Handler of ``vibrocapsule sweep``."""
+    from ..studies.sweep import sweep_to_file
+
+    params, excitation, grid = grid_from_args(args)
+    initial_state = parse_state(args.initial) if args.initial else None
+    t0 = time.perf_counter()
+    with _client(args) as client:
+        ds, computed = sweep_to_file(
+            params, excitation, grid, args.out, transient_periods=args.transient,
+            periods=args.periods, method=args.method, steps_per_period=args.steps_per_period,
+            initial=args.initial_mode, initial_state=initial_state, n_workers=args.workers,
+            client=client, progress=args.progress, chunk_size=args.chunk_size,
+        )
+    wall = time.perf_counter() - t0
+    v = ds["average_velocity"]
+    failed = int((ds["status"] != 0).sum())
+    summary = {
+        "out": str(args.out), "computed": computed, "wall_time": wall,
+        "dims": {k: int(n) for k, n in ds.sizes.items()}, "points": int(ds["status"].size),
+        "failed": failed, "method": ds.attrs["method"], "initial": ds.attrs["initial"],
+        "average_velocity_min": float(v.min()), "average_velocity_max": float(v.max()),
+    }
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        shape = " x ".join(f"{k} {n}" for k, n in ds.sizes.items())
+        state = "computed" if computed else "already complete, reused"
+        print(f"vibrocapsule sweep: {shape} ({summary['points']} points, {failed} failed), "
+              f"{state} in {wall:.1f} s -> {args.out}")
+        print(f"  average velocity from {summary['average_velocity_min'] * MM:.4f} to "
+              f"{summary['average_velocity_max'] * MM:.4f} mm/s")
+    return 0
+
+
+# --------------------------------------------------------------------------- optimise
+def _register_optimise(sub) -> None:
+    p = sub.add_parser(
+        "optimise", aliases=["optimize"],
+        help="fastest and most efficient forward/backward operating points",
+        description="Global grid pass then local Nelder-Mead refinement of the four optima "
+                    "of Fig. 14 within bounds on (f, D), optionally P_d.",
+    )
+    add_model_options(p)
+    p.add_argument("--amplitude", default="0.2826", metavar="P_d|LO:HI",
+                   help="PWM amplitude [N], or bounds LO:HI to optimise it too (default 0.2826;"
+                        " Fig. 14 uses --preset standard --amplitude 0.07)")
+    p.add_argument("--frequency", default="0.5:40", metavar="LO:HI",
+                   help="frequency bounds [Hz] (default 0.5:40, Fig. 14)")
+    p.add_argument("--duty", default="0.05:0.95", metavar="LO:HI",
+                   help="duty-cycle bounds (default 0.05:0.95, Fig. 14)")
+    p.add_argument("--frequency-step", type=float, default=1.0,
+                   help="grid-pass step in f [Hz] (default 1)")
+    p.add_argument("--duty-step", type=float, default=0.05,
+                   help="grid-pass step in D (default 0.05)")
+    p.add_argument("--amplitude-step", type=float, default=None,
+                   help="grid-pass step in P_d [N] (default a tenth of the bounds)")
+    p.add_argument("--starts", type=int, default=2,
+                   help="local refinements per objective from the best cells (default 2)")
+    add_window_options(p, transient=DEFAULT_TRANSIENT_PERIODS, periods=DEFAULT_PERIODS)
+    p.add_argument("--method", choices=("exact", "euler", "scipy"), default="exact")
+    p.add_argument("--steps-per-period", type=int, default=DEFAULT_EULER_STEPS)
+    _add_execution_options(p)
+    p.add_argument("--json", action="store_true", help="print one JSON object (SI units)")
+    p.set_defaults(handler=run_optimise)
+
+
+def run_optimise(args: argparse.Namespace) -> int:
+    """Handler of ``vibrocapsule optimise``."""
+    from ..studies.grid import parse_bounds
+    from ..studies.optimise import optimise
+
+    params = model_from_args(args)
+    bounds = {"f": parse_bounds(args.frequency, name="f"), "D": parse_bounds(args.duty, name="D")}
+    steps = {"f": args.frequency_step, "D": args.duty_step}
+    if ":" in args.amplitude:
+        bounds["P_d"] = parse_bounds(args.amplitude, name="P_d")
+        if args.amplitude_step is not None:
+            steps["P_d"] = args.amplitude_step
+        amplitude = bounds["P_d"][1]
+    else:
+        try:
+            amplitude = float(args.amplitude)
+        except ValueError:
+            raise ParameterError(
+                f"--amplitude expects a number [N] or bounds LO:HI; got {args.amplitude!r}"
+            ) from None
+    excitation = PWMExcitation(P_d=amplitude, f=bounds["f"][0], D=bounds["D"][0])
+    with _client(args) as client:
+        result = optimise(params, excitation, bounds=bounds, grid_steps=steps,
+                          transient_periods=args.transient, periods=args.periods,
+                          method=args.method, steps_per_period=args.steps_per_period,
+                          starts=args.starts, n_workers=args.workers, client=client,
+                          progress=args.progress)
+    out = result.to_dict()
+    if args.json:
+        print(json.dumps(out))
+        return 0
+    print("vibrocapsule optimise: f in [{:g}, {:g}] Hz, D in [{:g}, {:g}]".format(
+        *bounds["f"], *bounds["D"]) + (
+        f", P_d in [{bounds['P_d'][0] * 1e3:g}, {bounds['P_d'][1] * 1e3:g}] mN"
+        if "P_d" in bounds else f", P_d = {amplitude * 1e3:g} mN"))
+    for name, o in out.items():
+        print(f"  {name.replace('_', ' '):24s}: f = {o['frequency']:.3f} Hz, D = {o['duty']:.4f}, "
+              f"P_d = {o['amplitude'] * 1e3:.1f} mN -> {o['average_velocity'] * MM:.3f} mm/s, "
+              f"{o['efficiency'] * MM:.3f} mm/J")
+    return 0
+
+
+# --------------------------------------------------------------------------- reproduce
+def _register_reproduce(sub) -> None:
+    p = sub.add_parser(
+        "reproduce", help="regenerate the paper's numerical figures and report.md",
+        description="Figs. 6, 9, 11 (velocity sweeps, Cases 1-3), 13 (efficiencies) and 14 "
+                    "(standard capsule maps and optima) with the exact solver, an Euler T/10^4 "
+                    "check, a window/initial-condition sensitivity study, and report.md "
+                    "comparing every quantitative numerical claim with the model.",
+    )
+    p.add_argument("--out", default="out/reproduce", metavar="DIR",
+                   help="output directory (default out/reproduce)")
+    add_window_options(p, transient=DEFAULT_TRANSIENT_PERIODS, periods=DEFAULT_PERIODS)
+    p.add_argument("--euler-steps", type=int, default=DEFAULT_EULER_STEPS,
+                   help=f"steps per period of the Euler check (default {DEFAULT_EULER_STEPS})")
+    p.add_argument("--no-euler", dest="euler", action="store_false",
+                   help="skip the Euler check")
+    p.add_argument("--no-sensitivity", dest="sensitivity", action="store_false",
+                   help="skip the window / initial-condition sensitivity study")
+    p.add_argument("--quiet", action="store_true", help="no stage messages")
+    _add_execution_options(p)
+    p.set_defaults(handler=run_reproduce)
+
+
+def run_reproduce(args: argparse.Namespace) -> int:
+    """Handler of ``vibrocapsule reproduce``."""
+    from ..studies.reproduce import reproduce
+
+    def log(msg):
+        print(f"[reproduce] {msg}", file=sys.stderr, flush=True)
+
+    with _client(args) as client:
+        result = reproduce(args.out, transient_periods=args.transient, periods=args.periods,
+                           euler_steps=args.euler_steps, euler=args.euler,
+                           sensitivity=args.sensitivity, n_workers=args.workers, client=client,
+                           progress=args.progress, log=None if args.quiet else log)
+    print(f"vibrocapsule reproduce: {len(result.figures)} figures, {len(result.data)} studies "
+          f"and {result.report} written in {result.wall_time:.1f} s")
+    return 0
+
+
+# --------------------------------------------------------------------------- plot
+def _register_plot(sub) -> None:
+    p = sub.add_parser("plot", help="plot a saved study: a curve (1-D) or a map (2-D)",
+                       description="Draw a NetCDF study written by sweep or reproduce.")
+    p.add_argument("study", metavar="FILE.nc")
+    p.add_argument("--out", metavar="FILE.png", default=None,
+                   help="figure to write (default FILE.png next to the study)")
+    p.add_argument("--variable", action="append", default=None, metavar="NAME",
+                   help="variable to draw (repeatable; default average_velocity and efficiency)")
+    p.set_defaults(handler=run_plot)
+
+
+def run_plot(args: argparse.Namespace) -> int:
+    """Handler of ``vibrocapsule plot``."""
+    from pathlib import Path
+
+    from ..plotting.study import plot_study
+    from ..studies.sweep import load_study
+
+    ds = load_study(args.study)
+    out = Path(args.out) if args.out else Path(args.study).with_suffix(".png")
+    variables = tuple(args.variable) if args.variable else ("average_velocity", "efficiency")
+    plot_study(ds, out, variables=variables,
+               title=f"{Path(args.study).name} ({ds.attrs.get('method', '')}, "
+                     f"N_0 = {ds.attrs.get('transient_periods')}, "
+                     f"N_a = {ds.attrs.get('periods')})")
+    print(f"figure written to {out}")
+    return 0

@@ -1,0 +1,319 @@
+"""Optimal operating points: fastest and most efficient, forward and backward (Fig. 14).
+
+:func:`optimise` searches a box of excitation settings (by default Fig. 14's
+``f in [0.5, 40] Hz``, ``D in [0.05, 0.95]`` at the given ``P_d``; ``P_d`` or
+any other symbol may be added to the box) for the four points the paper
+reports for the standard-sized capsule in Section 4.4:
+
+* ``fastest_forward``: largest average velocity, Eq. (1);
+* ``fastest_backward``: most negative average velocity;
+* ``most_efficient_forward``: largest efficiency, Eq. (4);
+* ``most_efficient_backward``: most negative efficiency.
+
+The search is a global grid pass (parallel, through
+:func:`~vibrocapsule.studies.executor.run_tasks`) followed by local
+refinement: a bounded Nelder-Mead search (:func:`scipy.optimize.minimize`,
+in coordinates scaled to the box) from each of the ``starts`` best grid
+cells of every objective, run in parallel too. The velocity and efficiency
+maps are only piecewise smooth (impacts appear and disappear across the
+box), so the refinement keeps the best point it ever evaluated and the
+result is never worse than the best grid point.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import ParameterError
+from ..parameters import CapsuleParameters, PWMExcitation
+from ..simulation import DEFAULT_EULER_STEPS, DEFAULT_PERIODS, DEFAULT_TRANSIENT_PERIODS
+from .executor import run_tasks
+from .grid import check_symbol, normalise_grid, parse_bounds, point_inputs
+from .sweep import _simulate
+
+__all__ = [
+    "DEFAULT_BOUNDS",
+    "DEFAULT_GRID_STEPS",
+    "OBJECTIVES",
+    "OptimisationResult",
+    "Optimum",
+    "SimulationObjective",
+    "optimise",
+]
+
+#: The four objectives: name -> (index in (velocity, efficiency), sign to maximise).
+OBJECTIVES: dict[str, tuple[int, int]] = {
+    "fastest_forward": (0, +1),
+    "fastest_backward": (0, -1),
+    "most_efficient_forward": (1, +1),
+    "most_efficient_backward": (1, -1),
+}
+#: Fig. 14's box (Section 4.4). [Hz], [-]
+DEFAULT_BOUNDS: dict[str, tuple[float, float]] = {"f": (0.5, 40.0), "D": (0.05, 0.95)}
+#: Steps of the global grid pass (a quarter of Fig. 14's resolution in f, half in D).
+DEFAULT_GRID_STEPS: dict[str, float] = {"f": 1.0, "D": 0.05}
+#: Grid cells along a symbol without a default step.
+DEFAULT_CELLS = 10
+#: Nelder-Mead budget and tolerance (in box-scaled coordinates) per start.
+DEFAULT_MAXFEV = 120
+DEFAULT_XATOL = 1e-3
+
+
+@dataclass(frozen=True)
+class SimulationObjective:
+    """Picklable ``point -> (average_velocity, efficiency)`` of the capsule model.
+
+    ``point`` is a ``{symbol: value}`` dict replacing fields of the base
+    parameters and excitation; a failed simulation gives ``(nan, nan)``.
+    """
+
+    params: CapsuleParameters
+    excitation: PWMExcitation
+    transient_periods: int = DEFAULT_TRANSIENT_PERIODS
+    periods: int = DEFAULT_PERIODS
+    method: str = "exact"
+    steps_per_period: int = DEFAULT_EULER_STEPS
+
+    def __call__(self, point: Mapping[str, float]) -> tuple[float, float]:
+        names = list(point)
+        p, e = point_inputs(self.params, self.excitation, names, [point[n] for n in names])
+        r = _simulate(p, e, None, (self.transient_periods, self.periods, self.method,
+                                   self.steps_per_period))
+        if not r.success:
+            return math.nan, math.nan
+        return r.average_velocity, r.efficiency
+
+
+@dataclass(frozen=True)
+class Optimum:
+    """One optimal operating point (SI units)."""
+
+    objective: str
+    point: dict[str, float]
+    average_velocity: float
+    efficiency: float
+    grid_point: dict[str, float]
+    grid_value: float
+    evaluations: int
+
+    def to_dict(self, excitation: PWMExcitation | None = None) -> dict:
+        """``{"frequency", "duty", "amplitude", "average_velocity", "efficiency"}`` (SI)."""
+        base = {} if excitation is None else {"f": excitation.f, "D": excitation.D,
+                                              "P_d": excitation.P_d}
+        full = {**base, **self.point}
+        out = {"frequency": full.get("f"), "duty": full.get("D"), "amplitude": full.get("P_d"),
+               "average_velocity": self.average_velocity, "efficiency": self.efficiency}
+        for k, v in self.point.items():
+            if k not in ("f", "D", "P_d"):
+                out[k] = v
+        return out
+
+
+@dataclass(frozen=True)
+class OptimisationResult:
+    """The four optima, and the grid pass they refine."""
+
+    optima: dict[str, Optimum]
+    excitation: PWMExcitation | None
+    bounds: dict[str, tuple[float, float]]
+    grid: dict[str, np.ndarray] = field(repr=False)
+    grid_values: np.ndarray = field(repr=False)  # shape (*grid shape, 2): velocity, efficiency
+
+    def to_dict(self) -> dict:
+        """The ``optimise --json`` object (SI units)."""
+        return {k: o.to_dict(self.excitation) for k, o in self.optima.items()}
+
+
+def _evaluate(objective: Callable, names: tuple[str, ...], values: tuple[float, ...]):
+    v, e = objective(dict(zip(names, values, strict=True)))
+    return float(v), float(e)
+
+
+def _score(vals, index: int, sign: int) -> float:
+    x = vals[index] * sign
+    return x if math.isfinite(x) else -math.inf
+
+
+def _refine(objective: Callable, names: tuple[str, ...], lo: np.ndarray, hi: np.ndarray,
+            index: int, sign: int, x0: np.ndarray, start_vals: tuple[float, float],
+            step: np.ndarray, maxfev: int, xatol: float):
+    """Worker: bounded Nelder-Mead from one grid cell; the best point ever evaluated."""
+    from scipy.optimize import minimize
+
+    span = hi - lo
+    best = {"x": np.asarray(x0, dtype=float), "vals": start_vals,
+            "score": _score(start_vals, index, sign), "n": 0}
+
+    def fun(z):
+        x = np.clip(lo + z * span, lo, hi)
+        vals = _evaluate(objective, names, tuple(float(v) for v in x))
+        best["n"] += 1
+        s = _score(vals, index, sign)
+        if s > best["score"]:
+            best.update(x=x, vals=vals, score=s)
+        return -s if math.isfinite(s) else 1e300
+
+    z0 = (np.asarray(x0, dtype=float) - lo) / span
+    dz = np.maximum(step / span, 1e-6)
+    simplex = [z0]
+    for k in range(len(z0)):
+        z = z0.copy()
+        z[k] = z[k] + dz[k] if z[k] + dz[k] <= 1.0 else z[k] - dz[k]
+        simplex.append(z)
+    minimize(fun, z0, method="Nelder-Mead", bounds=[(0.0, 1.0)] * len(z0),
+             options={"maxfev": maxfev, "xatol": xatol, "fatol": 0.0,
+                      "initial_simplex": np.array(simplex)})
+    return best["x"].tolist(), best["vals"], best["n"]
+
+
+def _grid_axes(bounds, steps):
+    axes = {}
+    for name, (lo, hi) in bounds.items():
+        step = steps.get(name, (hi - lo) / DEFAULT_CELLS)
+        if not (step > 0):
+            raise ParameterError(f"grid step for {name} must be > 0; got {step!r}")
+        n = max(1, int(math.floor((hi - lo) / step + 1e-9)))
+        vals = [lo + i * step for i in range(n + 1)]
+        if hi - vals[-1] > 1e-9 * max(1.0, abs(hi)):
+            vals.append(hi)
+        axes[name] = np.array([float(f"{v:.12g}") for v in vals])
+    return axes
+
+
+def optimise(
+    params: CapsuleParameters | None,
+    excitation: PWMExcitation | None,
+    *,
+    bounds: Mapping[str, object] | None = None,
+    grid_steps: Mapping[str, float] | None = None,
+    transient_periods: int = DEFAULT_TRANSIENT_PERIODS,
+    periods: int = DEFAULT_PERIODS,
+    method: str = "exact",
+    steps_per_period: int = DEFAULT_EULER_STEPS,
+    starts: int = 2,
+    maxfev: int = DEFAULT_MAXFEV,
+    xatol: float = DEFAULT_XATOL,
+    objective: Callable[[Mapping[str, float]], tuple[float, float]] | None = None,
+    grid_values: np.ndarray | None = None,
+    n_workers: int | None = None,
+    client=None,
+    progress: bool | None = None,
+) -> OptimisationResult:
+    """The fastest and most efficient forward and backward points within bounds.
+
+    Parameters
+    ----------
+    params, excitation : CapsuleParameters, PWMExcitation
+        Base model and excitation (``P_d`` of Fig. 14 is 0.07 N); the symbols
+        in ``bounds`` are varied. May be ``None`` when ``objective`` is given.
+    bounds : mapping of str to (lo, hi) or "LO:HI", optional
+        The box; default :data:`DEFAULT_BOUNDS` (Fig. 14). Add ``"P_d"`` to
+        optimise the amplitude too.
+    grid_steps : mapping of str to float, optional
+        Steps of the global grid pass (default :data:`DEFAULT_GRID_STEPS`,
+        else 10 cells per symbol). The grid includes both bounds.
+    transient_periods, periods, method, steps_per_period
+        As for :func:`~vibrocapsule.simulation.simulate`.
+    starts : int, default 2
+        Refinements per objective, from the best distinct grid cells.
+    maxfev, xatol : int, float
+        Nelder-Mead budget per start and tolerance (box-scaled).
+    objective : callable, optional
+        Picklable ``point -> (average_velocity, efficiency)`` replacing the
+        model (default :class:`SimulationObjective`), e.g. a synthetic test
+        function.
+    grid_values : ndarray, optional
+        Precomputed grid pass, shape ``(*grid shape, 2)`` (velocity,
+        efficiency) on the grid of ``grid_steps``, to skip recomputing a map.
+    n_workers, client, progress
+        As for :func:`~vibrocapsule.studies.executor.run_tasks`.
+
+    Returns
+    -------
+    OptimisationResult
+        ``.optima[name]`` for each of :data:`OBJECTIVES`; ``.to_dict()`` is the
+        ``optimise --json`` object.
+    """
+    box = {}
+    for name, spec in (DEFAULT_BOUNDS if bounds is None else bounds).items():
+        box[check_symbol(name)] = parse_bounds(spec, name=name)
+    if not box:
+        raise ParameterError("optimise needs at least one bounded symbol")
+    normalise_grid({k: list(v) for k, v in box.items()})  # validate the box's corners
+    if objective is None:
+        if params is None or excitation is None:
+            raise ParameterError("optimise needs params and excitation, or an objective")
+        objective = SimulationObjective(params, excitation, transient_periods, periods, method,
+                                        steps_per_period)
+    if isinstance(starts, bool) or not isinstance(starts, int) or starts < 1:
+        raise ParameterError(f"`starts` must be an integer >= 1; got {starts!r}")
+    steps = dict(DEFAULT_GRID_STEPS if grid_steps is None else grid_steps)
+    axes = _grid_axes(box, steps)
+    names = tuple(axes)
+    shape = tuple(len(a) for a in axes.values())
+    points = [tuple(float(axes[n][i]) for n, i in zip(names, ix, strict=True))
+              for ix in np.ndindex(*shape)]
+    if grid_values is None:
+        vals = run_tasks(functools.partial(_evaluate, objective, names), points,
+                         n_workers=n_workers, client=client, progress=progress,
+                         desc="optimise: grid")
+        table = np.array(vals, dtype=float).reshape(*shape, 2)
+    else:
+        table = np.asarray(grid_values, dtype=float)
+        if table.shape != (*shape, 2):
+            raise ParameterError(
+                f"`grid_values` has shape {table.shape}; the grid pass needs {(*shape, 2)}"
+            )
+    flat = table.reshape(-1, 2)
+    lo = np.array([box[n][0] for n in names])
+    hi = np.array([box[n][1] for n in names])
+    step = np.array([(axes[n][1] - axes[n][0]) if len(axes[n]) > 1 else (hi - lo)[k] / 10
+                     for k, n in enumerate(names)])
+    tasks, owners, grid_best = [], [], {}
+    for obj, (index, sign) in OBJECTIVES.items():
+        scores = np.array([_score(v, index, sign) for v in flat])
+        order = np.argsort(-scores, kind="stable")
+        grid_best[obj] = int(order[0])
+        for j in order[:starts]:
+            if not math.isfinite(scores[j]):
+                continue
+            tasks.append((np.array(points[j]), tuple(flat[j]), index, sign))
+            owners.append(obj)
+    refined = run_tasks(
+        functools.partial(_refine_task, objective, names, lo, hi, step, maxfev, xatol),
+        tasks, n_workers=n_workers, client=client, progress=progress, chunk_size=1,
+        desc="optimise: refine",
+    )
+    optima = {}
+    for obj, (index, sign) in OBJECTIVES.items():
+        j = grid_best[obj]
+        best_x, best_vals = points[j], tuple(flat[j])
+        best_score, n_eval = _score(best_vals, index, sign), 0
+        for owner, (x, vals, n) in zip(owners, refined, strict=True):
+            if owner != obj:
+                continue
+            n_eval += n
+            s = _score(vals, index, sign)
+            if s > best_score:
+                best_x, best_vals, best_score = tuple(x), vals, s
+        optima[obj] = Optimum(
+            objective=obj,
+            point={n: float(x) for n, x in zip(names, best_x, strict=True)},
+            average_velocity=float(best_vals[0]),
+            efficiency=float(best_vals[1]),
+            grid_point={n: float(x) for n, x in zip(names, points[j], strict=True)},
+            grid_value=float(flat[j][index]),
+            evaluations=n_eval,
+        )
+    return OptimisationResult(optima=optima, excitation=excitation, bounds=box, grid=axes,
+                              grid_values=table)
+
+
+def _refine_task(objective, names, lo, hi, step, maxfev, xatol, task):
+    x0, start_vals, index, sign = task
+    return _refine(objective, names, lo, hi, index, sign, x0, start_vals, step, maxfev, xatol)
