@@ -1,0 +1,5 @@
+"""``python -m vibrocapsule.cli``: the same as the ``vibrocapsule`` console script."""
+
+from . import main
+
+raise SystemExit(main())
