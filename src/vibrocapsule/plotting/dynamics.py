@@ -275,7 +275,7 @@ def plot_basins(result, path=None, *, phase_portraits: bool = True,
     light grey for initial conditions not settled within the horizon), the
     attractors' stroboscopic points marked (red: forward, black: stationary)
     and, when ``X_r`` is an axis, the impact boundaries ``X_r = G_2`` and
-    ``X_r = -G_3``. Right: the phase portrait of each attractor over one cycle
+    ``X_r = -G_3`` (white dashed lines). Right: the phase portrait of each attractor over one cycle
     with the same boundaries (blue lines).
     """
     from matplotlib.colors import ListedColormap
@@ -310,7 +310,7 @@ def plot_basins(result, path=None, *, phase_portraits: bool = True,
     for name, axline in ((result.x_name, ax.axvline), (result.y_name, ax.axhline)):
         if name == "X_r":
             for level in (p.G_2, -p.G_3):
-                axline(level * 1e3, color="tab:blue", lw=0.9)
+                axline(level * 1e3, color="white", lw=1.0, ls="--")
     ax.set_xlabel(_label(result.x_name, ux))
     ax.set_ylabel(_label(result.y_name, uy))
     ax.legend(fontsize=7, loc="upper right", framealpha=0.85)
