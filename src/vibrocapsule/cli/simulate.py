@@ -53,8 +53,7 @@ def run(args: argparse.Namespace) -> int:
         from ..plotting.dynamics import plot_run
 
         panels = [x.strip() for x in args.panels.split(",")] if args.panels else None
-        kwargs = {"panels": panels} if panels else {}
-        plot_run(result, args.plot, periods_shown=args.periods_shown, **kwargs)
+        plot_run(result, args.plot, panels=panels, periods_shown=args.periods_shown)
     if args.json:
         from ..analysis.periodicity import period_of_result
 

@@ -134,20 +134,21 @@ def _phase_of_result(ax, result, periods_shown, samples_per_period):
                  fontsize=9)
 
 
-def plot_run(result, path=None, *, panels=("force", "acceleration", "displacement"),
-             periods_shown: int = 5, samples_per_period: int = 400):
+def plot_run(result, path=None, *, panels=None, periods_shown: int = 5,
+             samples_per_period: int = 400):
     """Time histories (Figs. 7, 10, 12) and, if ``"phase"`` is among ``panels``, a phase portrait.
 
     Parameters
     ----------
     result : SimulationResult
-    panels : sequence of str
-        Keys of :data:`vibrocapsule.plotting.time_history.PANELS` and/or ``"phase"``.
+    panels : sequence of str, optional
+        Keys of :data:`vibrocapsule.plotting.time_history.PANELS` and/or ``"phase"``;
+        default :data:`~vibrocapsule.plotting.time_history.DEFAULT_PANELS` (Fig. 7).
     """
     from ..errors import ParameterError
-    from .time_history import PANELS, plot_time_history, time_history_samples
+    from .time_history import DEFAULT_PANELS, PANELS, plot_time_history, time_history_samples
 
-    panels = list(panels)
+    panels = list(DEFAULT_PANELS if panels is None else panels)
     unknown = [p for p in panels if p not in PANELS and p != "phase"]
     if unknown or not panels:
         raise ParameterError(
