@@ -1,0 +1,635 @@
+"""Identification of k_1, k_2, k_3 and c from recordings (Section 3.2).
+
+The paper identified the stiffnesses and the damping "by matching numerical
+simulation with each experimental run, and then averaged for all experimental
+runs". :func:`fit_stiffness_damping_least_squares` does exactly that:
+
+1. For each recording, the excitation is read off the voltage: ``f``, ``D``
+   and the phase from the PWM edges, ``P_d = k_i U_on / R_s`` from Eq. (2).
+2. The exact simulator, started from rest at the first period start, is
+   sampled at the recording's times; the residuals are the recorded minus the
+   simulated capsule displacement (with the unknown LVDT offset projected out)
+   and inner-mass acceleration (the simulation clipped at the accelerometer's
+   range; samples taken while the voltage is switching left out, since the
+   force is ambiguous there), each divided by its noise level so that the sum of squares is a
+   log-likelihood.
+3. The cost surface of an impacting system is rough (impacts appear and vanish
+   as parameters change), so a global stage evaluates a scrambled Sobol design
+   in the log-parameter box, and a bounded trust-region least-squares
+   (:func:`scipy.optimize.least_squares`) is run from the best few points.
+4. Confidence intervals come from the Jacobian at the optimum,
+   ``cov = s^2 (J^T J)^{-1}``; a parameter the data cannot determine (a zero
+   or dependent Jacobian column, or ``k_2`` when the best fit has no forward
+   impact) is an :class:`IdentificationError`.
+5. The per-run values are averaged over runs and their spread reported.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time as _time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import least_squares
+from scipy.stats import qmc
+
+from ..errors import ParameterError, VibrocapsuleError
+from ..experiment.processing import SCHMITT_HIGH, SCHMITT_LOW, detect_pwm
+from ..experiment.recording import STANDARD_GRAVITY_UNIT, Recording
+from ..parameters import CapsuleParameters, PWMExcitation, field_spec
+from ..simulation import simulate
+
+#: Parameters that can be fitted: physical constants and the excitation amplitude.
+FITTABLE = ("k_1", "k_2", "k_3", "c", "mu", "P_d")
+#: Default search box: each parameter within [value / factor, value * factor].
+DEFAULT_BOUND_FACTOR = 4.0
+#: Relative singular-value threshold below which the Jacobian is rank deficient.
+RANK_TOLERANCE = 1e-6
+
+
+class IdentificationError(VibrocapsuleError, RuntimeError):
+    """The data cannot determine a requested parameter, or the fit failed."""
+
+
+@dataclass(frozen=True)
+class RunFit:
+    """Fit of one recording.
+
+    Attributes
+    ----------
+    source : str
+    values, stderr : dict
+        Fitted value and Jacobian standard error of each parameter. [SI]
+    ci95 : dict
+        Approximate 95 % interval ``exp(log p +/- 1.96 se_log)`` per parameter. [SI]
+    excitation : PWMExcitation
+        ``f``, ``D`` detected and ``P_d`` from Eq. (2) (or fitted).
+    residual : float
+        RMS of the noise-scaled residuals (about 1 when the fit reaches the noise).
+    rms_displacement, rms_acceleration : float
+        RMS of the unscaled residuals. [m], [m/s^2] (``nan`` without acceleration)
+    noise : dict
+        Noise levels used to scale the residuals. [m], [m/s^2]
+    impacts_forward, impacts_backward : int
+        Impacts of the best-fit simulation over the fitted span.
+    n_simulations : int
+        Simulations used by this run's fit.
+    optimizer : scipy.optimize.OptimizeResult
+        The winning local least-squares result (in log-parameters).
+    """
+
+    source: str
+    values: dict[str, float]
+    stderr: dict[str, float]
+    ci95: dict[str, tuple[float, float]]
+    excitation: PWMExcitation
+    residual: float
+    rms_displacement: float
+    rms_acceleration: float
+    noise: dict[str, float]
+    impacts_forward: int
+    impacts_backward: int
+    n_simulations: int
+    optimizer: object = field(repr=False)
+
+    def to_dict(self) -> dict:
+        """Plain dict for JSON (SI)."""
+        return {
+            "file": self.source,
+            "fitted": {k: {"value": self.values[k], "stderr": self.stderr[k],
+                           "ci95": list(self.ci95[k])} for k in self.values},
+            "excitation": {"P_d": self.excitation.P_d, "f": self.excitation.f,
+                           "D": self.excitation.D},
+            "residual": self.residual,
+            "rms_displacement": self.rms_displacement,
+            "rms_acceleration": None if math.isnan(self.rms_acceleration)
+            else self.rms_acceleration,
+            "noise": self.noise,
+            "impacts": {"forward": self.impacts_forward, "backward": self.impacts_backward},
+            "simulations": self.n_simulations,
+        }
+
+
+@dataclass(frozen=True)
+class IdentificationResult:
+    """Parameters identified from one or more runs (Section 3.2).
+
+    Attributes
+    ----------
+    params : CapsuleParameters
+        ``base_params`` with the fitted physical constants replaced by their
+        averages over runs (``P_d`` is per run and not part of it).
+    values : dict
+        Average over runs of each fitted parameter. [SI]
+    stderr : dict
+        Standard error of the average: ``spread / sqrt(n)`` for several runs,
+        the Jacobian standard error for one run. [SI]
+    spread : dict
+        Standard deviation over runs (0 for one run). [SI]
+    runs : list of RunFit
+    residual : float
+        RMS of the scaled residuals over all runs.
+    n_simulations : int
+    wall_time : float
+        [s]
+    """
+
+    params: CapsuleParameters
+    values: dict[str, float]
+    stderr: dict[str, float]
+    spread: dict[str, float]
+    runs: list[RunFit]
+    residual: float
+    n_simulations: int
+    wall_time: float
+
+    def to_dict(self) -> dict:
+        """The ``identify --json`` object (SI units)."""
+        return {
+            "fitted": {k: {"value": self.values[k], "stderr": self.stderr[k],
+                           "spread": self.spread[k]} for k in self.values},
+            "residual": self.residual,
+            "runs": [r.to_dict() for r in self.runs],
+            "simulations": self.n_simulations,
+            "wall_time": self.wall_time,
+        }
+
+
+def _noise_level(x: np.ndarray, floor: float) -> float:
+    """White-noise standard deviation from second differences, ``std(d2) / sqrt(6)``.
+
+    Samples where the signal itself curves (impacts, switching) are removed by
+    iterated 4-sigma clipping, starting from the RMS; unlike a median-based
+    estimate this is not stuck on the quantisation lattice of the DAQ.
+    """
+    if x.size < 5:
+        return floor
+    d2 = np.diff(x, 2)
+    s = float(np.sqrt(np.mean(d2 * d2)))
+    for _ in range(50):
+        kept = d2[np.abs(d2) <= 4.0 * s]
+        new = float(np.sqrt(np.mean(kept * kept))) if kept.size else 0.0
+        if new == 0.0 or abs(new - s) <= 1e-6 * s:
+            s = new
+            break
+        s = new
+    return max(s / math.sqrt(6.0), floor)
+
+
+@dataclass
+class _Problem:
+    """One recording prepared for fitting.
+
+    ``t`` are the kept sample times (recording clock); the PWM's first rising
+    edge is at ``phase + delta_r`` and its first falling edge at
+    ``fall + delta_f``, the offsets ``delta`` [s] being nuisance parameters
+    bounded by ``r_bounds`` and ``f_bounds`` (the ranges consistent with the
+    sampled edges, :func:`~vibrocapsule.experiment.detect_pwm`).
+    """
+
+    source: str
+    t: np.ndarray
+    mask: np.ndarray
+    a_mask: np.ndarray | None
+    x: np.ndarray
+    a: np.ndarray | None
+    sigma_x: float
+    sigma_a: float
+    a_range: float
+    excitation: PWMExcitation
+    phase: float
+    fall: float
+    r_bounds: tuple[float, float]
+    f_bounds: tuple[float, float]
+    periods: int
+    transient: int
+
+    def prefix(self, periods: int) -> _Problem:
+        """The same problem restricted to the first ``periods`` PWM periods."""
+        if periods >= self.periods:
+            return self
+        T = self.excitation.period
+        n = int(np.searchsorted(self.t, self.phase + self.r_bounds[0] + periods * T,
+                                side="right"))
+        nx = int(self.mask[:n].sum())
+        a_mask = self.a_mask[:n] if self.a_mask is not None else None
+        a = self.a[: int(a_mask.sum())] if a_mask is not None else None
+        return dataclasses.replace(self, t=self.t[:n], mask=self.mask[:n], a_mask=a_mask,
+                                   x=self.x[:nx], a=a, periods=periods)
+
+    @property
+    def nuisance(self) -> list[int]:
+        """Indices (0 rising, 1 falling) of the timing offsets that are free."""
+        out = []
+        for k, (lo, hi) in enumerate((self.r_bounds, self.f_bounds)):
+            if hi - lo > 0:
+                out.append(k)
+        return out
+
+
+def _prepare(rec: Recording, base: CapsuleParameters, transient: int, use_acceleration: bool,
+             noise: Mapping[str, float] | None, a_range: float,
+             excitation: PWMExcitation | None) -> _Problem:
+    h = 1.0 / rec.sampling_rate
+    excitation_detected = excitation is None
+    if excitation is None:
+        det = detect_pwm(rec.time, rec.voltage, source=rec.source)
+        P_d = base.k_i * det.u_on / base.R_s
+        excitation = PWMExcitation(P_d=max(P_d, 0.0), f=det.frequency, D=det.duty)
+        phase, fall = det.phase, det.falling_phase
+        r_bounds = (det.phase_range[0] - phase, det.phase_range[1] - phase)
+        f_bounds = (det.falling_range[0] - fall, det.falling_range[1] - fall)
+    else:
+        phase = float(rec.time[0])
+        fall = phase + excitation.D * excitation.period
+        r_bounds = f_bounds = (0.0, 0.0)
+    T = excitation.period
+    start = phase + max(r_bounds[1], 0.0)
+    keep = rec.time >= start - 1e-9 * h
+    t = rec.time[keep]
+    periods = max(1, int(math.ceil((t[-1] - phase - r_bounds[0]) / T * (1 - 1e-12))))
+    mask = t - phase >= transient * T - 0.5 * h
+    if mask.sum() < 10:
+        raise ParameterError(
+            f"{rec.source}: fewer than 10 samples after {transient} transient period(s)"
+        )
+    x = rec.displacement[keep][mask]
+    a = a_mask = None
+    if use_acceleration and rec.has_acceleration:
+        a_mask = mask.copy()
+        if excitation_detected:
+            # samples taken while the solenoid switches: the force is ambiguous there
+            u = rec.voltage[keep]
+            lo_u, span = det.u_off, det.u_on - det.u_off
+            switching = (u > lo_u + SCHMITT_LOW * span) & (u < lo_u + SCHMITT_HIGH * span)
+            a_mask &= ~switching
+        a = rec.acceleration[keep][a_mask]
+    noise = dict(noise or {})
+    sx = noise.get("displacement") or _noise_level(x, 1e-9 + 1e-6 * float(np.ptp(x)))
+    sa = 1.0
+    if a is not None:
+        sa = noise.get("acceleration") or _noise_level(a, 1e-6 + 1e-6 * float(np.ptp(a)))
+    return _Problem(rec.source, t, mask, a_mask, x, a, float(sx), float(sa), a_range,
+                    excitation, phase, fall, r_bounds, f_bounds, periods, transient)
+
+
+class _Model:
+    """Residual function of one run, counting simulations.
+
+    The unknowns are ``log(p / p_ref)`` for the fitted parameters followed by
+    the free PWM timing offsets in units of the sample interval.
+    """
+
+    def __init__(self, prob: _Problem, base: CapsuleParameters, names: Sequence[str],
+                 ref: np.ndarray, h: float):
+        self.prob, self.base, self.names, self.ref, self.h = prob, base, list(names), ref, h
+        self.n_sims = 0
+        self.n_res = prob.x.size + (prob.a.size if prob.a is not None else 0)
+
+    @property
+    def n_params(self) -> int:
+        return len(self.names)
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Bounds of the timing offsets (units of ``h``)."""
+        b = (self.prob.r_bounds, self.prob.f_bounds)
+        lo = np.array([b[k][0] / self.h for k in self.prob.nuisance])
+        hi = np.array([b[k][1] / self.h for k in self.prob.nuisance])
+        return lo, hi
+
+    def build(self, z):
+        z = np.asarray(z, dtype=float)
+        values = self.ref * np.exp(z[: self.n_params])
+        offsets = [0.0, 0.0]
+        for k, dz in zip(self.prob.nuisance, z[self.n_params:], strict=True):
+            offsets[k] = float(dz) * self.h
+        phys = {n: float(v) for n, v in zip(self.names, values, strict=True) if n != "P_d"}
+        exc = self.prob.excitation
+        T = exc.period
+        rise = self.prob.phase + offsets[0]
+        D = (self.prob.fall + offsets[1] - rise) / T
+        changes = {"D": min(max(D, 1e-9), 1 - 1e-9)}
+        if "P_d" in self.names:
+            changes["P_d"] = float(values[self.names.index("P_d")])
+        return self.base.replace(**phys), exc.replace(**changes), rise
+
+    def simulate(self, z):
+        params, exc, rise = self.build(z)
+        self.n_sims += 1
+        t_sim = np.maximum(self.prob.t - rise, 0.0)
+        return simulate(params, exc, transient_periods=self.prob.transient,
+                        periods=max(1, self.prob.periods - self.prob.transient),
+                        t_eval=t_sim, record_events=False)
+
+    def residuals(self, z):
+        res = self.simulate(z)
+        if not res.success:
+            return np.full(self.n_res, 1e3)
+        p = self.prob
+        dx = p.x - res.dense["X_c"][p.mask]
+        rx = (dx - dx.mean()) / p.sigma_x
+        if p.a is None:
+            return rx
+        a_sim = np.clip(res.dense["A_m"][p.a_mask], -p.a_range, p.a_range)
+        ra = (p.a - a_sim) / p.sigma_a
+        return np.concatenate([rx, ra])
+
+
+def _check_fit_names(fit: Sequence[str], base: CapsuleParameters) -> list[str]:
+    names = [str(n).strip() for n in fit]
+    if not names:
+        raise ParameterError("nothing to fit: give at least one of " + ", ".join(FITTABLE))
+    bad = [n for n in names if n not in FITTABLE]
+    if bad:
+        raise ParameterError(f"cannot fit {', '.join(map(repr, bad))}; fittable parameters "
+                             f"are {', '.join(FITTABLE)}")
+    if len(set(names)) != len(names):
+        raise ParameterError(f"duplicate names in fit: {', '.join(names)}")
+    for n in names:
+        if n != "P_d" and getattr(base, n) <= 0:
+            spec = field_spec(n)
+            raise ParameterError(f"`{n}` ({spec.description}) must start from a value > 0 to "
+                                 f"be fitted; got {getattr(base, n)!r}")
+    return names
+
+
+def _spans(periods: int, first: int) -> list[int]:
+    """Fitting spans in periods: ``first``, doubling, then the whole record."""
+    out = []
+    span = max(1, min(first, periods))
+    while span < periods:
+        out.append(span)
+        span *= 2
+    out.append(periods)
+    return out
+
+
+def _fit_one(prob, base, names, ref, h, lo, hi, n_global, n_starts, rng_seed, max_nfev,
+             first_span):
+    """Global-then-local fit of one run, continued over doubling time spans.
+
+    The global Sobol stage and the multi-start local fits use the first
+    ``first_span`` periods, where the cost is smoothest (errors in the
+    parameters have not yet accumulated into a drift of the capsule); each
+    longer span is then fitted from the previous optimum. Returns the model on
+    the whole record, the final least-squares result and the simulation count.
+    """
+    p = len(names)
+    spans = _spans(prob.periods, first_span)
+    model = _Model(prob.prefix(spans[0]), base, names, ref, h)
+    n_lo, n_hi = model.bounds()
+    mid = 0.5 * (n_lo + n_hi)
+    sampler = qmc.Sobol(d=p, scramble=True, seed=rng_seed)
+    design = lo + (hi - lo) * sampler.random(n_global)
+    candidates = np.vstack([np.zeros(p), design])
+    candidates = np.hstack([candidates, np.tile(mid, (candidates.shape[0], 1))])
+    costs = np.array([0.5 * float(np.sum(model.residuals(z) ** 2)) for z in candidates])
+    order = [0, *[k for k in np.argsort(costs) if k != 0][: max(0, n_starts - 1)]]
+    full_lo, full_hi = np.concatenate([lo, n_lo]), np.concatenate([hi, n_hi])
+    span = full_hi - full_lo
+    scale = np.concatenate([np.ones(p), np.maximum(n_hi - n_lo, 1e-3)])
+
+    def local(m, z0):
+        z0 = np.clip(z0, full_lo + 1e-6 * span, full_hi - 1e-6 * span)
+        return least_squares(m.residuals, z0, bounds=(full_lo, full_hi), method="trf",
+                             x_scale=scale, diff_step=1e-4, max_nfev=max_nfev)
+
+    best = None
+    for k in order:
+        sol = local(model, candidates[k])
+        if best is None or sol.cost < best.cost:
+            best = sol
+    n_sims = model.n_sims
+    for periods in spans[1:]:
+        model = _Model(prob.prefix(periods), base, names, ref, h)
+        best = local(model, best.x)
+        n_sims += model.n_sims
+    return model, best, n_sims
+
+
+def _covariance(sol, names, source):
+    """Standard errors of the fitted log-parameters from the Jacobian at the optimum.
+
+    Columns beyond ``names`` are the PWM timing nuisance parameters; they enter
+    the covariance but are not reported (and dropped if they have no effect).
+    """
+    J = np.asarray(sol.jac, dtype=float)
+    n_phys = len(names)
+    col = np.linalg.norm(J, axis=0)
+    if col[:n_phys].max() == 0:
+        raise IdentificationError(f"{source}: the residuals do not depend on "
+                                  f"{', '.join(names)}; nothing can be identified")
+    dead = [n for n, c in zip(names, col[:n_phys], strict=True)
+            if c <= RANK_TOLERANCE * col.max()]
+    if dead:
+        raise IdentificationError(
+            f"{source}: the data cannot determine {', '.join(dead)}: the residuals do not "
+            f"change with {'it' if len(dead) == 1 else 'them'} (zero Jacobian column); remove "
+            f"{'it' if len(dead) == 1 else 'them'} from the fit"
+        )
+    keep = np.concatenate([np.arange(n_phys),
+                           [j for j in range(n_phys, J.shape[1])
+                            if col[j] > RANK_TOLERANCE * col.max()]]).astype(int)
+    J, col = J[:, keep], col[keep]
+    m, p = J.shape
+    Js = J / col
+    _, s, vt = np.linalg.svd(Js, full_matrices=False)
+    if s[-1] <= RANK_TOLERANCE * s[0]:
+        v = np.abs(vt[-1])
+        involved = [n for n, w in zip(names, v[:n_phys], strict=True) if w > 0.3]
+        raise IdentificationError(
+            f"{source}: the data cannot determine {', '.join(involved) or 'the PWM timing'} "
+            f"separately (rank-deficient Jacobian, condition {s[0] / s[-1]:.3g})"
+        )
+    dof = max(m - p, 1)
+    s2 = 2.0 * sol.cost / dof
+    cov_s = (vt.T / s**2) @ vt
+    cov = cov_s / np.outer(col, col) * s2
+    return np.sqrt(np.diag(cov))[:n_phys]
+
+
+def fit_stiffness_damping_least_squares(
+    recordings: Sequence[Recording],
+    base_params: CapsuleParameters,
+    fit: Sequence[str] = ("k_1", "k_2", "k_3", "c"),
+    *,
+    transient_periods: int = 0,
+    bounds: Mapping[str, tuple[float, float]] | None = None,
+    bound_factor: float = DEFAULT_BOUND_FACTOR,
+    use_acceleration: bool = True,
+    noise: Mapping[str, float] | None = None,
+    accelerometer_range: float = 50.0 * STANDARD_GRAVITY_UNIT,
+    excitations: Sequence[PWMExcitation] | None = None,
+    n_global: int = 32,
+    n_starts: int = 3,
+    max_nfev: int = 200,
+    first_span: int = 12,
+    seed: int = 0,
+) -> IdentificationResult:
+    """Identify ``k_1, k_2, k_3, c`` (optionally ``mu``, ``P_d``) from recordings, Sec. 3.2.
+
+    Each run is fitted separately by least squares on its time histories, then
+    the values are averaged over runs.
+
+    Parameters
+    ----------
+    recordings : sequence of Recording
+    base_params : CapsuleParameters
+        Known constants (masses, gaps, ``mu``, ``k_i``, ``R_s``) and the
+        starting values of the fitted ones.
+    fit : sequence of str, default ("k_1", "k_2", "k_3", "c")
+        Names from :data:`FITTABLE`.
+    transient_periods : int, default 0
+        Periods after the first PWM edge left out of the residuals (the
+        simulation still starts from rest at the first edge).
+    bounds : mapping, optional
+        ``name -> (low, high)`` search box [SI]; default
+        ``[value / bound_factor, value * bound_factor]``.
+    bound_factor : float, default 4
+    use_acceleration : bool, default True
+        Fit the acceleration too when recorded (Case 3 has none).
+    noise : mapping, optional
+        ``displacement`` [m] and ``acceleration`` [m/s^2] noise levels scaling
+        the residuals; default estimated from each recording (clipped RMS of
+        second differences).
+    accelerometer_range : float, default 50 g
+        The simulated acceleration is clipped at this range like the sensor. [m/s^2]
+    excitations : sequence of PWMExcitation, optional
+        Known excitation per recording (time origin at its first sample);
+        default detected from the voltage, ``P_d`` by Eq. (2).
+    n_global : int, default 32
+        Sobol points of the global stage per run.
+    n_starts : int, default 3
+        Local least-squares starts from the best global points.
+    max_nfev : int, default 200
+        Residual evaluations per local start.
+    first_span : int, default 12
+        Periods used by the global stage and the first local fits; the span then
+        doubles up to the whole record, each fit starting from the last.
+    seed : int, default 0
+        Seed of the Sobol scrambling.
+
+    Returns
+    -------
+    IdentificationResult
+
+    Raises
+    ------
+    IdentificationError
+        If the data cannot determine a parameter (e.g. ``k_2`` when the best fit
+        has no forward impact, so the forward constraint is never touched).
+    ParameterError
+        Unknown names, bad bounds, or no recordings.
+
+    Examples
+    --------
+    >>> from vibrocapsule import PWMExcitation, get_preset
+    >>> from vibrocapsule.experiment import record_virtual
+    >>> p = get_preset("case1")
+    >>> rec = record_virtual(p, PWMExcitation(0.2826, 9.0, 0.2), duration=2.0, seed=1)
+    >>> r = fit_stiffness_damping_least_squares([rec], p, fit=("c",), n_global=4, n_starts=1)
+    >>> abs(r.values["c"] / p.c - 1) < 0.05
+    True
+    """
+    t_start = _time.perf_counter()
+    recs = list(recordings)
+    if not recs:
+        raise ParameterError("no recordings to fit")
+    if not isinstance(base_params, CapsuleParameters):
+        raise ParameterError("`base_params` must be a CapsuleParameters")
+    names = _check_fit_names(fit, base_params)
+    if excitations is not None and len(excitations) != len(recs):
+        raise ParameterError("`excitations` must have one entry per recording")
+    if not (bound_factor > 1):
+        raise ParameterError(f"`bound_factor` must be > 1; got {bound_factor!r}")
+    bounds = dict(bounds or {})
+    unknown = sorted(set(bounds) - set(names))
+    if unknown:
+        raise ParameterError(f"bounds given for parameters not fitted: {', '.join(unknown)}")
+    runs: list[RunFit] = []
+    total_sims = 0
+    all_sq, all_n = 0.0, 0
+    for i, rec in enumerate(recs):
+        prob = _prepare(rec, base_params, int(transient_periods), use_acceleration, noise,
+                        accelerometer_range, excitations[i] if excitations else None)
+        ref = np.array([prob.excitation.P_d if n == "P_d" else getattr(base_params, n)
+                        for n in names])
+        if np.any(ref <= 0):
+            raise ParameterError(f"{rec.source}: starting values must be > 0 for a fit")
+        lo = np.full(len(names), -math.log(bound_factor))
+        hi = -lo.copy()
+        for j, n in enumerate(names):
+            if n in bounds:
+                b_lo, b_hi = (float(b) for b in bounds[n])
+                if not (0 < b_lo < ref[j] < b_hi):
+                    raise ParameterError(f"bounds for {n} must satisfy 0 < low < start < high; "
+                                         f"got ({b_lo}, {b_hi}) with start {ref[j]}")
+                lo[j], hi[j] = math.log(b_lo / ref[j]), math.log(b_hi / ref[j])
+        model, sol, n_fit = _fit_one(prob, base_params, names, ref, 1.0 / rec.sampling_rate,
+                                     lo, hi, int(n_global), int(n_starts), seed + i,
+                                     int(max_nfev), int(first_span))
+        counted = model.n_sims
+        best = model.simulate(sol.x)
+        if not best.success:
+            raise IdentificationError(f"{rec.source}: the best-fit simulation failed: "
+                                      f"{best.message}")
+        if "k_2" in names and best.impacts_forward == 0:
+            raise IdentificationError(
+                f"{rec.source}: the data cannot determine k_2 (forward constraint stiffness): "
+                "the best-fit simulation has no forward impact (X_r never exceeds G_2), so the "
+                "recording carries no information on k_2; remove it from the fit or use a run "
+                "with forward impacts"
+            )
+        if "k_3" in names and best.impacts_backward == 0:
+            raise IdentificationError(
+                f"{rec.source}: the data cannot determine k_3 (backward constraint stiffness): "
+                "the best-fit simulation has no backward impact; remove it from the fit"
+            )
+        se_log = _covariance(sol, names, rec.source)
+        values = ref * np.exp(sol.x[: len(names)])
+        _, exc_fit, _ = model.build(sol.x)
+        r = model.residuals(sol.x)
+        nx = prob.x.size
+        rx = r[:nx] * prob.sigma_x
+        ra = r[nx:] * prob.sigma_a if prob.a is not None else np.array([np.nan])
+        all_sq += float(np.sum(r**2))
+        all_n += r.size
+        runs.append(RunFit(
+            source=rec.source,
+            values={n: float(v) for n, v in zip(names, values, strict=True)},
+            stderr={n: float(v * s) for n, v, s in zip(names, values, se_log, strict=True)},
+            ci95={n: (float(v * math.exp(-1.96 * s)), float(v * math.exp(1.96 * s)))
+                  for n, v, s in zip(names, values, se_log, strict=True)},
+            excitation=exc_fit,
+            residual=float(np.sqrt(np.mean(r**2))),
+            rms_displacement=float(np.sqrt(np.mean(rx**2))),
+            rms_acceleration=float(np.sqrt(np.mean(ra**2))),
+            noise={"displacement": prob.sigma_x,
+                   **({"acceleration": prob.sigma_a} if prob.a is not None else {})},
+            impacts_forward=int(best.impacts_forward),
+            impacts_backward=int(best.impacts_backward),
+            n_simulations=n_fit + model.n_sims - counted,
+            optimizer=sol,
+        ))
+        total_sims += n_fit + model.n_sims - counted
+    n = len(runs)
+    values, stderr, spread = {}, {}, {}
+    for name in names:
+        v = np.array([r.values[name] for r in runs])
+        values[name] = float(v.mean())
+        spread[name] = float(v.std(ddof=1)) if n > 1 else 0.0
+        stderr[name] = spread[name] / math.sqrt(n) if n > 1 else runs[0].stderr[name]
+    phys = {k: v for k, v in values.items() if k != "P_d"}
+    return IdentificationResult(
+        params=base_params.replace(**phys),
+        values=values,
+        stderr=stderr,
+        spread=spread,
+        runs=runs,
+        residual=float(math.sqrt(all_sq / max(all_n, 1))),
+        n_simulations=total_sims,
+        wall_time=_time.perf_counter() - t_start,
+    )
