@@ -154,3 +154,17 @@ def test_initial_state_validation():
         simulate(get_preset("case1"), PWMExcitation(P_d=0.1, f=5, D=0.5), method="rk4")
     with pytest.raises(ParameterError, match="`periods` must be an integer >= 1"):
         simulate(get_preset("case1"), PWMExcitation(P_d=0.1, f=5, D=0.5), periods=0)
+
+
+def test_event_log_grows_when_the_default_is_too_small(monkeypatch):
+    from vibrocapsule import simulation
+
+    exc = PWMExcitation(P_d=0.2826, f=9.0, D=0.2)
+    full = simulate(get_preset("case1"), exc, transient_periods=0, periods=20)
+    monkeypatch.setattr(simulation, "LOG_EVENTS_PER_PERIOD", 1)
+    monkeypatch.setattr(simulation, "EVENT_BUDGET_ALLOWANCE", 5)
+    grown = simulate(get_preset("case1"), exc, transient_periods=0, periods=20)
+    assert len(grown.events) == grown.events.total == len(full.events)
+    assert np.array_equal(grown.events.time, full.events.time)
+    capped = simulate(get_preset("case1"), exc, transient_periods=0, periods=20, max_log=7)
+    assert len(capped.events) == 7 and capped.events.total == len(full.events)

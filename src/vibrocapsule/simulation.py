@@ -33,6 +33,8 @@ DEFAULT_EULER_STEPS = 10_000
 EVENTS_PER_PERIOD_BUDGET = 2_000
 EVENT_BUDGET_ALLOWANCE = 10_000
 EVENTS_PER_OSCILLATION = 20
+#: Initial size of the event log per simulated period (grown on demand).
+LOG_EVENTS_PER_PERIOD = 200
 
 
 def event_budget(params: CapsuleParameters, excitation: PWMExcitation, n_periods: int) -> int:
@@ -181,21 +183,32 @@ def _run_exact_method(p, exc, state0, n0, na, t_out, *, params, record_events=Tr
                       max_log=None, **_):
     n_total = n0 + na
     budget = event_budget(params, exc, n_total)
-    cap = 0 if not record_events else (budget if max_log is None else int(max_log))
-    cap = min(cap, 2_000_000)
-    ev_time = np.empty(cap)
-    ev_kind = np.empty(cap, dtype=np.int64)
-    ev_state = np.empty((cap, 4))
-    strobe = np.zeros((n_total + 1, 4))
-    dense = np.zeros((t_out.shape[0], 7))
-    status, n_logged, summary, state = run_exact(
-        p, exc.P_d, exc.f, exc.D, state0, n0, na, t_out, dense, ev_time, ev_kind, ev_state,
-        strobe, budget,
-    )
+    if not record_events:
+        cap = 0
+    elif max_log is None:
+        cap = min(LOG_EVENTS_PER_PERIOD * n_total + EVENT_BUDGET_ALLOWANCE, budget)
+    else:
+        cap = int(max_log)
+    while True:
+        ev_time = np.empty(cap)
+        ev_kind = np.empty(cap, dtype=np.int64)
+        ev_state = np.empty((cap, 4))
+        strobe = np.zeros((n_total + 1, 4))
+        dense = np.zeros((t_out.shape[0], 7))
+        status, n_logged, summary, state = run_exact(
+            p, exc.P_d, exc.f, exc.D, state0, n0, na, t_out, dense, ev_time, ev_kind,
+            ev_state, strobe, budget,
+        )
+        total = int(summary[codes.S_EVENTS])
+        # an unusually eventful run overflowed the default log: run again with room for all
+        if record_events and max_log is None and total > cap:
+            cap = total
+            continue
+        break
     log = None
     if record_events:
         log = EventLog(ev_time[:n_logged].copy(), ev_kind[:n_logged].copy(),
-                       ev_state[:n_logged].copy(), int(summary[codes.S_EVENTS]))
+                       ev_state[:n_logged].copy(), total)
     return status, summary, state, strobe, dense, log
 
 
