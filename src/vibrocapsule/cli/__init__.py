@@ -18,6 +18,7 @@ COMMAND_MODULES = (
     "simulate",
     "studies",
     "dynamics",
+    "experiment",
 )
 
 
