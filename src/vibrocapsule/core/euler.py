@@ -75,90 +75,110 @@ def run_euler(p, P_d, f, D, state0, n_transient, n_window, steps_per_period, t_o
     G_2 = p[I_G2]
     G_3 = p[I_G3]
     P_f = static_friction(p)
-    on_steps = D * steps_per_period  # step k is "on" when its start lies in [N T, N T + D T)
+    on_steps = D * steps_per_period  # step j is "on" when its start lies in [N T, N T + D T)
     xm, xc, vm, vc = state0[0], state0[1], state0[2], state0[3]
-    n_steps_total = (n_transient + n_window) * steps_per_period
-    k_window = n_transient * steps_per_period
+    n_periods = n_transient + n_window
     status = STATUS_OK
     i_out = 0
+    n_out = t_out.shape[0]
     prev_zone = contact_zone(xm - xc, G_2, G_3)
     prev_stuck = False
-    for k in range(n_steps_total + 1):
+    # window accumulators, kept in locals for speed
+    n_fwd = 0.0
+    n_bwd = 0.0
+    n_stick = 0.0
+    work = 0.0
+    damping = 0.0
+    friction = 0.0
+    stuck_time = 0.0
+    on_time = 0.0
+    n_done = 0
+    for n in range(n_periods + 1):
         x = xm - xc
-        v = vm - vc
-        if k % steps_per_period == 0:
-            n_per = k // steps_per_period
-            strobe[n_per, 0] = xm
-            strobe[n_per, 1] = xc
-            strobe[n_per, 2] = vm
-            strobe[n_per, 3] = vc
-        if k == k_window:
+        strobe[n, 0] = xm
+        strobe[n, 1] = xc
+        strobe[n, 2] = vm
+        strobe[n, 3] = vc
+        if n == n_transient:
             summary[S_XC_WINDOW_START] = xc
             summary[S_ENERGY_START] = kinetic_energy(vm, vc, p) + spring_energy(x, p)
             summary[S_KINETIC_START] = kinetic_energy(vm, vc, p)
-        if k == n_steps_total:
+        if n == n_periods:
             break
-        phase_step = k % steps_per_period
-        on = phase_step < on_steps
-        F_e = P_d if on else 0.0
-        zone = contact_zone(x, G_2, G_3)
-        F_i = interaction_force_in_zone(zone, x, v, F_e, p)
-        stuck = False
-        if vc > 0.0:
-            F_f = -P_f
-        elif vc < 0.0:
-            F_f = P_f
-        elif abs(F_i) <= P_f:
-            F_f = F_i
-            stuck = True
-        else:
-            F_f = P_f if F_i > 0.0 else -P_f
-        a_m = F_i / M_m
-        a_c = (-F_i + F_f) / M_c
-        if stuck:
-            a_c = 0.0
-        in_window = k >= k_window
-        if in_window:
-            if zone == 1 and prev_zone != 1:
-                summary[S_FORWARD_IMPACTS] += 1.0
-            if zone == -1 and prev_zone != -1:
-                summary[S_BACKWARD_IMPACTS] += 1.0
-            if stuck and not prev_stuck:
-                summary[S_STICK_PHASES] += 1.0
-            summary[S_WORK_EXCITATION] += F_e * v * dt
-            summary[S_DAMPING_LOSS] += c * v * v * dt
-            summary[S_FRICTION_LOSS] += P_f * abs(vc) * dt
-            if stuck:
-                summary[S_STUCK_TIME] += dt
-            if on:
-                summary[S_ON_TIME] += dt
-        prev_zone = zone
-        prev_stuck = stuck
-        # dense output by linear interpolation on [t_k, t_k + dt]
-        t_k = k * dt
-        while i_out < t_out.shape[0] and t_out[i_out] <= t_k + dt:
-            w = (t_out[i_out] - t_k) / dt
-            if w < 0.0:
-                w = 0.0
-            dense[i_out, 0] = xm + w * dt * vm
-            dense[i_out, 1] = xc + w * dt * vc
-            dense[i_out, 2] = vm + w * dt * a_m
-            dense[i_out, 3] = vc + w * dt * a_c
-            dense[i_out, 4] = a_m
-            dense[i_out, 5] = a_c
-            dense[i_out, 6] = F_e
-            i_out += 1
-        vc_new = vc + a_c * dt
-        if P_f > 0.0 and vc != 0.0 and vc_new * vc < 0.0:
-            vc_new = 0.0
-        xm += vm * dt
-        xc += vc * dt
-        vm += a_m * dt
-        vc = vc_new
         if not (np.isfinite(xm) and np.isfinite(xc) and np.isfinite(vm) and np.isfinite(vc)):
             status = STATUS_NONFINITE
             break
-    summary[S_T_END] = min(k, n_steps_total) * dt
+        in_window = n >= n_transient
+        t_period = n * T
+        for j in range(steps_per_period):
+            x = xm - xc
+            v = vm - vc
+            on = j < on_steps
+            F_e = P_d if on else 0.0
+            zone = contact_zone(x, G_2, G_3)
+            F_i = interaction_force_in_zone(zone, x, v, F_e, p)
+            stuck = False
+            if vc > 0.0:
+                F_f = -P_f
+            elif vc < 0.0:
+                F_f = P_f
+            elif abs(F_i) <= P_f:
+                F_f = F_i
+                stuck = True
+            else:
+                F_f = P_f if F_i > 0.0 else -P_f
+            a_m = F_i / M_m
+            a_c = 0.0 if stuck else (-F_i + F_f) / M_c
+            if in_window:
+                if zone == 1 and prev_zone != 1:
+                    n_fwd += 1.0
+                if zone == -1 and prev_zone != -1:
+                    n_bwd += 1.0
+                if stuck and not prev_stuck:
+                    n_stick += 1.0
+                work += F_e * v * dt
+                damping += c * v * v * dt
+                friction += P_f * abs(vc) * dt
+                if stuck:
+                    stuck_time += dt
+                if on:
+                    on_time += dt
+            prev_zone = zone
+            prev_stuck = stuck
+            if i_out < n_out:
+                # dense output by linear interpolation on [t_k, t_k + dt]
+                t_k = t_period + j * dt
+                while i_out < n_out and t_out[i_out] <= t_k + dt:
+                    w = (t_out[i_out] - t_k) / dt
+                    if w < 0.0:
+                        w = 0.0
+                    dense[i_out, 0] = xm + w * dt * vm
+                    dense[i_out, 1] = xc + w * dt * vc
+                    dense[i_out, 2] = vm + w * dt * a_m
+                    dense[i_out, 3] = vc + w * dt * a_c
+                    dense[i_out, 4] = a_m
+                    dense[i_out, 5] = a_c
+                    dense[i_out, 6] = F_e
+                    i_out += 1
+            vc_new = vc + a_c * dt
+            if P_f > 0.0 and vc != 0.0 and vc_new * vc < 0.0:
+                vc_new = 0.0
+            xm += vm * dt
+            xc += vc * dt
+            vm += a_m * dt
+            vc = vc_new
+        n_done = n + 1
+    if not (np.isfinite(xm) and np.isfinite(xc) and np.isfinite(vm) and np.isfinite(vc)):
+        status = STATUS_NONFINITE
+    summary[S_FORWARD_IMPACTS] = n_fwd
+    summary[S_BACKWARD_IMPACTS] = n_bwd
+    summary[S_STICK_PHASES] = n_stick
+    summary[S_WORK_EXCITATION] = work
+    summary[S_DAMPING_LOSS] = damping
+    summary[S_FRICTION_LOSS] = friction
+    summary[S_STUCK_TIME] = stuck_time
+    summary[S_ON_TIME] = on_time
+    summary[S_T_END] = n_done * T
     summary[S_XC_WINDOW_END] = xc
     summary[S_ENERGY_END] = kinetic_energy(vm, vc, p) + spring_energy(xm - xc, p)
     summary[S_KINETIC_END] = kinetic_energy(vm, vc, p)
