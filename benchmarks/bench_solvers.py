@@ -57,8 +57,8 @@ def main() -> None:
         n0_sp = min(N0, sp_periods - 1)
         ex_sp = ex if sp_periods == n_total else simulate(
             p, exc, transient_periods=n0_sp, periods=sp_periods - n0_sp, record_events=False)
-        t_sp, sp = timed(lambda p=p, exc=exc: simulate(
-            p, exc, transient_periods=n0_sp, periods=sp_periods - n0_sp, method="scipy"), 1)
+        t_sp, sp = timed(lambda p=p, exc=exc, n0=n0_sp, n=sp_periods: simulate(
+            p, exc, transient_periods=n0, periods=n - n0, method="scipy"), 1)
         rows.append((f"scipy ({sp_periods} periods)", t_sp / sp_periods,
                      abs(sp.average_velocity - ex_sp.average_velocity), sp))
         print(f"\n{name}: f = {exc.f:g} Hz, P_d = {exc.P_d * 1e3:.1f} mN, D = {exc.D:g}; "
