@@ -92,7 +92,7 @@ def check_channel(source: str, name: str, values: np.ndarray,
     if bad.size:
         i = int(bad[0])
         raise DataFileError(
-            f"{source}: channel {name!r}: non-finite value {arr[i]!r} at {where(i)} "
+            f"{source}: channel {name!r}: non-finite value {float(arr[i])!r} at {where(i)} "
             f"({bad.size} such sample(s))"
         )
     return arr
@@ -108,13 +108,13 @@ def check_time(source: str, time: np.ndarray,
     if dup.size and (not back.size or dup[0] < back[0]):
         i = int(dup[0]) + 1
         raise DataFileError(
-            f"{source}: channel 'time': duplicate time {time[i]!r} s at {where(i)}"
+            f"{source}: channel 'time': duplicate time {float(time[i])!r} s at {where(i)}"
         )
     if back.size:
         i = int(back[0]) + 1
         raise DataFileError(
             f"{source}: channel 'time': non-monotonic time at {where(i)} "
-            f"({time[i]!r} s after {time[i - 1]!r} s)"
+            f"({float(time[i])!r} s after {float(time[i - 1])!r} s)"
         )
 
 

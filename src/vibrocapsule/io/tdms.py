@@ -68,6 +68,8 @@ def read_tdms(
     except Exception as exc:  # npTDMS raises assorted types on corrupt input
         raise DataFileError(f"{src}: not a readable TDMS file ({type(exc).__name__}: {exc})") \
             from None
+    if not groups and path.stat().st_size > 0:
+        raise DataFileError(f"{src}: not a readable TDMS file (no groups or channels found)")
     return _parse_tdms(groups, src, group, cols, unts, require_acceleration,
                        dict(tdms.properties))
 
