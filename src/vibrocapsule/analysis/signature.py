@@ -40,11 +40,11 @@ from .periodicity import (
 from .poincare import BOUNDED_NAMES, bounded_coordinates, full_state, state_scales
 
 #: Periods simulated before the first period test.
-DEFAULT_TRANSIENT = 100
+DEFAULT_TRANSIENT = 50
 #: Longest run before a motion is declared unsettled. [periods]
 DEFAULT_HORIZON = 600
 #: Periods added between period tests after the first.
-DEFAULT_CHUNK = 100
+DEFAULT_CHUNK = 50
 #: Cycles of the attractor simulated to measure its signature.
 DEFAULT_CYCLES = 2
 #: Normalised distance below which two cycle points are the same attractor.
@@ -205,11 +205,11 @@ def settle(
     params, excitation : CapsuleParameters, PWMExcitation
     initial_state : array_like, shape (4,), optional
         ``(X_m, X_c, V_m, V_c)`` at ``t = 0`` (default rest). [SI]
-    transient : int, default 100
+    transient : int, default 50
         Periods before the first period test.
     horizon : int, default 600
         Longest run; a motion without a period by then is unsettled.
-    chunk : int, default 100
+    chunk : int, default 50
         Periods between later tests (each run restarts from the last
         stroboscopic point with ``X_c = 0``, using the map's translation
         invariance).
