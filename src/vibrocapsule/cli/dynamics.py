@@ -105,8 +105,10 @@ def register(sub) -> None:
     b.add_argument("--x", default="X_r", metavar="NAME",
                    help="horizontal coordinate: X_r, V_r, X_m, X_c, V_m, V_c (default X_r)")
     b.add_argument("--y", default="V_r", metavar="NAME", help="vertical coordinate (default V_r)")
-    b.add_argument("--x-range", metavar="LO,HI", help="horizontal range [SI]")
-    b.add_argument("--y-range", metavar="LO,HI", help="vertical range [SI]")
+    b.add_argument("--x-range", metavar="LO,HI",
+                   help="horizontal range [SI]; write --x-range=LO,HI when LO < 0")
+    b.add_argument("--y-range", metavar="LO,HI",
+                   help="vertical range [SI]; write --y-range=LO,HI when LO < 0")
     b.add_argument("--resolution", default="101", metavar="N|NXxNY",
                    help="grid points per axis (default 101)")
     b.add_argument("--base", type=str, default=None, metavar="X_m,X_c,V_m,V_c",
