@@ -12,7 +12,7 @@ $(PY):
 
 demo: $(PY)
 	$(PY) -m pip install -e .
-	$(VENV)/bin/vibrocapsule simulate --preset case1 --frequency 9 --amplitude 0.2826 --duty 0.2 --plot $(OUT)/case1_f9_D0.2.png
+	$(VENV)/bin/vibrocapsule reproduce --out $(OUT)/reproduce
 
 test: $(PY)
 	$(PY) -m pip install -e ".[test]"

@@ -68,7 +68,9 @@ def plot_study(ds, path=None, *, variables: Sequence[str] = ("average_velocity",
         Dataset variables to draw.
     optima : mapping, optional
         ``{label: {symbol: value, ...}}`` points marked on maps (Fig. 14's optima);
-        labels starting with ``paper`` are drawn as open circles, others as stars.
+        labels starting with ``paper`` are drawn as open circles, others as stars;
+        labels with "efficient" go on the efficiency map, with "fastest" on the
+        velocity map, others on every map.
     title : str, optional
     reference : mapping of str to xarray.Dataset, optional
         ``{label: study}``: other 1-D studies of the same symbol drawn as
@@ -145,17 +147,21 @@ def _maps(ds, dims, variables, optima):
         lim = np.nanmax(np.abs(z)) if np.any(np.isfinite(z)) else 1.0
         mesh = ax.pcolormesh(x, y, z, shading="nearest", cmap="RdBu_r", vmin=-lim, vmax=lim)
         fig.colorbar(mesh, ax=ax, label=label(var))
+        relevant = {"efficiency": "efficient", "average_velocity": "fastest"}.get(var, "")
+        shown = False
         for name, pt in (optima or {}).items():
-            if xdim in pt and ydim in pt:
-                if name.startswith("paper"):
-                    style = {"marker": "o", "ms": 9, "mec": "k", "mfc": "none", "mew": 1.5}
-                else:
-                    style = {"marker": "*", "ms": 12, "mec": "k",
-                             "mfc": "yellow" if "forward" in name else "cyan"}
-                ax.plot(pt[xdim] * scale(xdim), pt[ydim] * scale(ydim), ls="none", **style)
-                ax.annotate(name.replace("_", " "), (pt[xdim] * scale(xdim),
-                                                     pt[ydim] * scale(ydim)),
-                            fontsize=6, xytext=(4, 4), textcoords="offset points")
+            if relevant not in name or xdim not in pt or ydim not in pt:
+                continue
+            if name.startswith("paper"):
+                style = {"marker": "o", "ms": 9, "mec": "k", "mfc": "none", "mew": 1.5}
+            else:
+                style = {"marker": "*", "ms": 12, "mec": "k",
+                         "mfc": "yellow" if "forward" in name else "cyan"}
+            ax.plot(pt[xdim] * scale(xdim), pt[ydim] * scale(ydim), ls="none", label=name,
+                    **style)
+            shown = True
+        if shown:
+            ax.legend(fontsize=6, loc="upper left", framealpha=0.8)
         ax.set_xlabel(label(xdim))
         ax.set_ylabel(label(ydim))
     fig.tight_layout()

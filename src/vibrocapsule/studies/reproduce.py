@@ -51,6 +51,10 @@ EULER_STEPS = {"f": 0.5, "P_d": 0.010, "D": 0.05}
 #: Frequencies of the Fig. 14 Euler check: the part of the map holding all
 #: four optima (the paper's and ours). [Hz]
 FIG14_EULER_F = "30:40:0.5"
+#: A Fig. 14 point where Euler at T/10^4 is far from the exact solution: at
+#: f = 0.5 Hz the step T/10^4 = 0.2 ms is not small against the contact
+#: period 2 pi sqrt(M_m / k_2) = 2.1 ms of the standard capsule.
+EULER_CAVEAT_POINT = {"f": 0.5, "D": 0.9}
 #: Sub-map of the window / initial-condition sensitivity study. [Hz]
 SENSITIVITY_F = "25:40:0.5"
 #: Windows (N_0, N_a) of the sensitivity study (the first is the default).
@@ -248,6 +252,22 @@ def reproduce(
         euler_opt = _grid_optima(map14e)
         stage["Fig. 14: Euler sub-map"] = time.perf_counter() - t0
 
+    caveat = None
+    if euler:
+        t0 = time.perf_counter()
+        say("Euler step check at the lowest frequency of Fig. 14")
+        exc_low = exc14.replace(**EULER_CAVEAT_POINT)
+        caveat = {"point": EULER_CAVEAT_POINT,
+                  "contact_period": 2 * math.pi * math.sqrt(std.M_m / std.k_2),
+                  "exact": simulate(
+            std, exc_low, transient_periods=transient_periods, periods=periods,
+            record_events=False).average_velocity}
+        for n in (euler_steps, 10 * euler_steps):
+            caveat[n] = simulate(std, exc_low, transient_periods=transient_periods,
+                                 periods=periods, method="euler", steps_per_period=n,
+                                 record_events=False).average_velocity
+        stage["Euler step check"] = time.perf_counter() - t0
+
     # ------------------------------------------------------------ sensitivity
     sens_rows = []
     if sensitivity:
@@ -314,7 +334,7 @@ def reproduce(
     report = out / "report.md"
     report.write_text(_report_text(rows, curves, refined, grid_opt, euler_opt, sens_rows,
                                    thresholds, stage, wall, reused, len(data), window,
-                                   euler_steps, euler))
+                                   euler_steps, euler, caveat))
     say(f"report written to {report} ({wall:.1f} s)")
     return ReproduceResult(out=out, report=report, figures=figures, data=data, rows=rows,
                            wall_time=wall, stage_times=stage)
@@ -388,7 +408,7 @@ def _diff(a, b):
 
 
 def _report_text(rows, curves, refined, grid_opt, euler_opt, sens_rows, thresholds, stage, wall,
-                 reused, n_data, window, euler_steps, euler) -> str:
+                 reused, n_data, window, euler_steps, euler, caveat=None) -> str:
     from .. import __version__
 
     n0, na = window["transient_periods"], window["periods"]
@@ -454,6 +474,18 @@ def _report_text(rows, curves, refined, grid_opt, euler_opt, sens_rows, threshol
     L += _bistability_section(curves)
     L += _fig13_section(curves)
     L += _experimental_section(curves, thresholds)
+    if caveat is not None:
+        pt = caveat["point"]
+        n1, n2 = euler_steps, 10 * euler_steps
+        L += ["## Discretisation caveat of the paper's Euler method", "",
+              f"Euler's step T/{n1} grows with the period: at the low-frequency edge of Fig. 14 "
+              f"(f = {pt['f']:g} Hz, D = {pt['D']:g}) it is {1e3 / (pt['f'] * n1):.2g} ms, not "
+              "small against the contact period 2 pi sqrt(M_m/k_2) = "
+              f"{caveat['contact_period'] * 1e3:.2g} ms of the standard capsule. "
+              f"There the exact solution gives {caveat['exact'] * 1e3:.3f} mm/s, Euler "
+              f"T/{n1} {caveat[n1] * 1e3:.3f} mm/s and Euler T/{n2} {caveat[n2] * 1e3:.3f} "
+              "mm/s. The Euler check of Fig. 14 above is restricted to f >= 30 Hz, where the "
+              "step is small; the paper's low-frequency map may carry such errors.", ""]
     if sens_rows:
         L += _sensitivity_section(sens_rows, n0, na)
     L += ["## Timing", "", "| Stage | Wall time [s] |", "|---|---|"]
