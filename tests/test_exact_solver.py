@@ -168,3 +168,15 @@ def test_event_log_grows_when_the_default_is_too_small(monkeypatch):
     assert np.array_equal(grown.events.time, full.events.time)
     capped = simulate(get_preset("case1"), exc, transient_periods=0, periods=20, max_log=7)
     assert len(capped.events) == 7 and capped.events.total == len(full.events)
+
+
+def test_diverging_euler_fails_cleanly_without_nan():
+    import json
+
+    # T/50 at 1 Hz is 20 ms, far beyond the stability limit of the stiff constraints
+    r = simulate(get_preset("case1"), PWMExcitation(P_d=0.3, f=1.0, D=0.5), method="euler",
+                 steps_per_period=50, transient_periods=100, periods=100)
+    assert not r.success and r.status == codes.STATUS_NONFINITE
+    assert np.all(np.isfinite(r.final_state)) and np.all(np.isfinite(r.strobe))
+    assert all(math.isfinite(v) for v in r.ledger.to_dict().values())
+    json.dumps(r.to_dict(), allow_nan=False)

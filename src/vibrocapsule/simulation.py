@@ -347,21 +347,21 @@ def _assemble(params, excitation, method, status, summary, state, strobe, dense,
         stuck = summary[codes.S_STUCK_TIME] / (na * T)
     else:
         v_avg = p_avg = eff = stuck = 0.0
-    e_start = summary[codes.S_ENERGY_START]
-    e_end = summary[codes.S_ENERGY_END]
-    k_start = summary[codes.S_KINETIC_START]
-    k_end = summary[codes.S_KINETIC_END]
-    ledger = EnergyLedger(
-        work_excitation=float(summary[codes.S_WORK_EXCITATION]),
-        damping_loss=float(summary[codes.S_DAMPING_LOSS]),
-        friction_loss=float(summary[codes.S_FRICTION_LOSS]),
-        delta_kinetic=float(k_end - k_start),
-        delta_spring=float((e_end - k_end) - (e_start - k_start)),
-    )
+    with np.errstate(invalid="ignore", over="ignore"):
+        ledger = _ledger_from_summary(summary)
     if not all(math.isfinite(x) for x in (v_avg, p_avg, eff, stuck)):
         status, ok = codes.STATUS_NONFINITE, False
         message = codes.STATUS_MESSAGES[status]
         v_avg = p_avg = eff = stuck = 0.0
+    if not all(math.isfinite(x) for x in ledger.to_dict().values()):
+        ledger = EnergyLedger(0.0, 0.0, 0.0, 0.0, 0.0)
+    state = np.asarray(state, dtype=float)
+    if not np.all(np.isfinite(state)):
+        # a diverged run (e.g. Euler with too coarse a step): report the last finite
+        # stroboscopic state reached rather than NaN
+        finite_rows = np.flatnonzero(np.all(np.isfinite(strobe), axis=1))
+        state = strobe[finite_rows[-1]].copy() if finite_rows.size else np.zeros(4)
+    strobe = np.where(np.isfinite(strobe), strobe, 0.0)
     return SimulationResult(
         params=params,
         excitation=excitation,
@@ -379,7 +379,7 @@ def _assemble(params, excitation, method, status, summary, state, strobe, dense,
         stick_phases=int(summary[codes.S_STICK_PHASES]),
         initial_state=state0,
         window_start_state=strobe[n0].copy(),
-        final_state=np.asarray(state, dtype=float),
+        final_state=state,
         ledger=ledger,
         strobe=strobe,
         events=log,
@@ -387,4 +387,18 @@ def _assemble(params, excitation, method, status, summary, state, strobe, dense,
         dense={name: dense[:, i].copy() for i, name in enumerate(DENSE_NAMES)}
         if t_out is not None else {},
         n_events=int(summary[codes.S_EVENTS]),
+    )
+
+
+def _ledger_from_summary(summary) -> EnergyLedger:
+    e_start = summary[codes.S_ENERGY_START]
+    e_end = summary[codes.S_ENERGY_END]
+    k_start = summary[codes.S_KINETIC_START]
+    k_end = summary[codes.S_KINETIC_END]
+    return EnergyLedger(
+        work_excitation=float(summary[codes.S_WORK_EXCITATION]),
+        damping_loss=float(summary[codes.S_DAMPING_LOSS]),
+        friction_loss=float(summary[codes.S_FRICTION_LOSS]),
+        delta_kinetic=float(k_end - k_start),
+        delta_spring=float((e_end - k_end) - (e_start - k_start)),
     )
