@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
 from vibrocapsule import PWMExcitation, get_preset, simulate
-from vibrocapsule.analysis.periodicity import detect_period, period_of_result
+from vibrocapsule.analysis.periodicity import confirmed_period, detect_period, period_of_result
 from vibrocapsule.analysis.poincare import (
     StroboscopicSamples,
     bounded_coordinates,
@@ -180,3 +180,20 @@ def test_catalogue_matches_nearby_cycles_and_separates_others():
     cat = AttractorCatalogue(np.array([3.4e-3, 0.3, 0.3]))
     assert [cat.index(x) for x in (a, b, c, None)] == [0, 0, 1, -1]
     assert len(cat) == 2
+
+
+def test_no_spurious_period2_near_the_flip_bifurcation():
+    """Case 2 at D = 0.4737 lies just past the period-doubling of Fig. 10's sequence: the
+    transient decays like (-0.97)^n, so samples two periods apart agree long before
+    consecutive ones do. Oracle: a 3000-period run, whose consecutive strobe points agree
+    to 1e-9 (period 1)."""
+    exc = PERIOD2.replace(D=0.4737)
+    long = simulate(CASE2, exc, transient_periods=3000, periods=5, record_events=False)
+    y = bounded_coordinates(long.strobe[-6:]) / state_scales(CASE2, exc)
+    assert np.max(np.abs(np.diff(y, axis=0))) < 1e-9
+    short = simulate(CASE2, exc, transient_periods=0, periods=350, record_events=False)
+    ys = bounded_coordinates(short.strobe)
+    sc = state_scales(CASE2, exc)
+    assert detect_period(ys, scales=sc) == 2  # the plain test is fooled at 350 periods
+    assert confirmed_period(ys, scales=sc) == 0  # the guarded one is not
+    assert settle(CASE2, exc).period == 1

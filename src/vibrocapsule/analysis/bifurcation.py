@@ -13,8 +13,8 @@ directions. The two directions are independent tasks of
 :func:`vibrocapsule.studies.executor.run_tasks` (parallel); without
 following, every point is its own task.
 
-Each point also records the period (:func:`detect_period`, 0 if not periodic
-within the run), the average velocity of Eq. (1) over the sampled periods,
+Each point also records the period (:func:`confirmed_period`, 0 if not
+periodic or not settled within the run), the average velocity of Eq. (1) over the sampled periods,
 impacts and stick phases per period.
 
 Examples
@@ -39,7 +39,7 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..parameters import CapsuleParameters, PWMExcitation
-from .periodicity import DEFAULT_MAX_PERIOD, DEFAULT_TOLERANCE, detect_period
+from .periodicity import DEFAULT_MAX_PERIOD, DEFAULT_TOLERANCE, confirmed_period
 from .poincare import BOUNDED_NAMES, bounded_coordinates, full_state, state_scales
 
 #: Parameters of the PWM excitation (Eq. 5); any other name is a physical symbol.
@@ -90,8 +90,8 @@ def _point(params, excitation, state, *, transient, samples, tol, max_period):
                 "average_velocity": np.nan, "forward": np.nan, "backward": np.nan,
                 "stick": np.nan, "stuck_fraction": np.nan, "last": None}
     pts = bounded_coordinates(r.strobe)
-    k = detect_period(pts, scales=state_scales(params, excitation), tol=tol,
-                      max_period=max_period)
+    k = confirmed_period(pts, scales=state_scales(params, excitation), tol=tol,
+                         max_period=max_period)
     return {
         "ok": True,
         "samples": pts[transient + 1:transient + samples + 1],
@@ -267,7 +267,7 @@ def bifurcation_diagram(
     transient, samples : int, default 100, 32
         Periods before sampling, and stroboscopic samples per value.
     tol, max_period : float, int
-        Period test of :func:`detect_period` on the whole run of each value.
+        Period test of :func:`confirmed_period` on the whole run of each value.
     n_workers, client, checkpoint, progress
         Passed to :func:`vibrocapsule.studies.executor.run_tasks`.
 

@@ -37,6 +37,10 @@ DEFAULT_MAX_PERIOD = 16
 DEFAULT_REPEATS = 3
 #: Minimum number of sample pairs compared for any k.
 DEFAULT_MIN_CHECKS = 4
+#: Periods between the two measurements of :func:`confirmed_period`.
+DEFAULT_CONFIRM_LAG = 50
+#: Allowed relative change of a sub-cycle offset over the lag in :func:`confirmed_period`.
+DRIFT_RTOL = 1e-3
 
 
 def required_samples(max_period: int = DEFAULT_MAX_PERIOD, repeats: int = DEFAULT_REPEATS,
@@ -107,13 +111,70 @@ def detect_period(
     return 0
 
 
+def _proper_divisors(k: int) -> list[int]:
+    return [j for j in range(1, k) if k % j == 0]
+
+
+def confirmed_period(
+    points,
+    *,
+    scales=None,
+    tol: float = DEFAULT_TOLERANCE,
+    max_period: int = DEFAULT_MAX_PERIOD,
+    repeats: int = DEFAULT_REPEATS,
+    min_checks: int = DEFAULT_MIN_CHECKS,
+    lag: int = DEFAULT_CONFIRM_LAG,
+) -> int:
+    """:func:`detect_period`, guarded against slowly decaying sub-cycle oscillations.
+
+    Near a period-doubling (flip) bifurcation the transient towards a period-1
+    point decays like ``rho^n`` with ``rho`` close to -1: consecutive samples
+    differ by ``~2 A`` but samples two periods apart by only ``~A (1 - rho^2)``,
+    so a plain tolerance test reports a spurious period 2 long before the motion
+    has settled. For a candidate ``k > 1`` this function therefore measures, for
+    every proper divisor ``j`` of ``k`` and every phase of the cycle, the offset
+    ``y(n) - y(n - j)`` at the end of the samples and ``L`` periods earlier
+    (``L`` the smallest multiple of ``k`` >= ``lag``). A genuine period-``k``
+    cycle has constant offsets; a decaying one has offsets that shrink by
+    ``1 - |rho|^L``. The period is confirmed when no offset changed by more
+    than ``1e-3`` of its size plus ``tol``; a transient decaying slower than
+    that (``1 - |rho| < 2e-5``, a parameter within a hair of the bifurcation)
+    cannot be told from a period-``k`` cycle within the horizon.
+
+    Returns
+    -------
+    int
+        The confirmed period, or 0 when the samples are not periodic, not yet
+        settled, or too short to confirm (fewer than ``L + 2k`` samples).
+    """
+    k = detect_period(points, scales=scales, tol=tol, max_period=max_period, repeats=repeats,
+                      min_checks=min_checks)
+    if k <= 1:
+        return k
+    y = np.asarray(points, dtype=float)
+    if y.ndim == 1:
+        y = y[:, None]
+    y = y / (np.ones(y.shape[-1]) if scales is None else np.asarray(scales, dtype=float))
+    L = k * -(-int(lag) // k)
+    n = y.shape[0]
+    if n < L + 2 * k:
+        return 0
+    for j in _proper_divisors(k):
+        for p in range(k):
+            now = y[n - 1 - p] - y[n - 1 - p - j]
+            before = y[n - 1 - p - L] - y[n - 1 - p - L - j]
+            if np.max(np.abs(now - before)) > DRIFT_RTOL * np.max(np.abs(before)) + tol:
+                return 0
+    return k
+
+
 def period_of_result(result, *, tol: float = DEFAULT_TOLERANCE,
                      max_period: int = DEFAULT_MAX_PERIOD) -> int:
     """Period of a :class:`~vibrocapsule.SimulationResult` from its ``strobe``.
 
-    The test runs on the bounded coordinates ``(X_r, V_r, V_c)`` at the end of
-    the run (transient included in the samples available); 0 when the run
-    failed or the motion is not periodic within the horizon.
+    :func:`confirmed_period` on the bounded coordinates ``(X_r, V_r, V_c)`` at
+    the end of the run (transient included in the samples available); 0 when
+    the run failed or the motion is not periodic (or not settled) within the run.
 
     Examples
     --------
@@ -127,5 +188,5 @@ def period_of_result(result, *, tol: float = DEFAULT_TOLERANCE,
     if not result.success:
         return 0
     scales = state_scales(result.params, result.excitation)
-    return detect_period(bounded_coordinates(result.strobe), scales=scales, tol=tol,
-                         max_period=max_period)
+    return confirmed_period(bounded_coordinates(result.strobe), scales=scales, tol=tol,
+                            max_period=max_period)

@@ -9,8 +9,9 @@ period, the average velocity of Eq. (1), and the ``k`` points of its cycle on
 integer counts per cycle agree, their velocities agree and every cycle point
 of one lies near a cycle point of the other.
 
-:func:`settle` iterates the map in chunks until :func:`detect_period` finds a
-period (or the horizon ends); :func:`measure_signature` then runs exactly
+:func:`settle` iterates the map in chunks until
+:func:`~vibrocapsule.analysis.periodicity.confirmed_period` finds a period (or
+the horizon ends); :func:`measure_signature` then runs exactly
 ``cycles * k`` periods from the settled point, so the counts and the velocity
 are exact for the cycle rather than window averages.
 
@@ -32,9 +33,10 @@ import numpy as np
 
 from ..parameters import CapsuleParameters, PWMExcitation
 from .periodicity import (
+    DEFAULT_CONFIRM_LAG,
     DEFAULT_MAX_PERIOD,
     DEFAULT_TOLERANCE,
-    detect_period,
+    confirmed_period,
     required_samples,
 )
 from .poincare import BOUNDED_NAMES, bounded_coordinates, full_state, state_scales
@@ -214,13 +216,15 @@ def settle(
         stroboscopic point with ``X_c = 0``, using the map's translation
         invariance).
     tol, max_period : float, int
-        Passed to :func:`~vibrocapsule.analysis.periodicity.detect_period`.
+        Passed to :func:`~vibrocapsule.analysis.periodicity.confirmed_period`
+        (a period ``k > 1`` is confirmed over 50 more periods, so such motions
+        settle one chunk later).
     """
     from ..simulation import simulate
 
     check_settle_options(transient=transient, horizon=horizon, chunk=chunk, tol=tol,
                          max_period=max_period)
-    need = required_samples(max_period)
+    keep = required_samples(max_period) + DEFAULT_CONFIRM_LAG + 2 * int(max_period)
     state = np.zeros(4) if initial_state is None else np.asarray(initial_state, dtype=float)
     scales = state_scales(params, excitation)
     history = bounded_coordinates(state[None, :])
@@ -233,9 +237,9 @@ def settle(
         if not r.success:
             return Settled(0, history[-1], done, r.status, r.message)
         pts = bounded_coordinates(r.strobe)
-        history = np.concatenate([history[-need:], pts[1:]])
+        history = np.concatenate([history[-keep:], pts[1:]])
         done += max(n, 1)
-        k = detect_period(history, scales=scales, tol=tol, max_period=max_period)
+        k = confirmed_period(history, scales=scales, tol=tol, max_period=max_period)
         if k:
             return Settled(k, history[-1].copy(), done, 0, "")
         if done >= horizon:
