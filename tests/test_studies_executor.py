@@ -8,7 +8,9 @@ import os
 import pytest
 
 from vibrocapsule.studies.executor import (
+    CheckpointError,
     CheckpointMismatchError,
+    _Checkpoint,
     read_checkpoint,
     run_tasks,
 )
@@ -90,3 +92,30 @@ def test_checkpoint_of_another_study_is_refused(tmp_path):
 def test_progress_bar_can_be_forced(capsys):
     run_tasks(square_sin, list(range(5)), n_workers=1, progress=True, desc="t")
     assert "5/5" in capsys.readouterr().err
+
+
+def test_a_checkpoint_in_use_is_refused(tmp_path):
+    ckpt = tmp_path / "run.ckpt"
+    holder = _Checkpoint(ckpt, "k", 3)  # another run holding the log
+    try:
+        with pytest.raises(CheckpointError, match="in use"):
+            run_tasks(square_sin, [1, 2, 3], n_workers=1, checkpoint=ckpt, key="k")
+    finally:
+        holder.close()
+    assert run_tasks(square_sin, [1, 2, 3], n_workers=1, checkpoint=ckpt, key="k") == [
+        square_sin(x) for x in (1, 2, 3)]
+
+
+def test_a_file_that_is_not_a_checkpoint_is_not_overwritten(tmp_path):
+    path = tmp_path / "precious.txt"
+    path.write_text("my data, not a checkpoint")
+    with pytest.raises(CheckpointError, match="not a vibrocapsule checkpoint"):
+        run_tasks(square_sin, [1], n_workers=1, checkpoint=path)
+    assert path.read_text() == "my data, not a checkpoint"
+
+
+def test_a_kill_during_header_creation_starts_afresh(tmp_path):
+    ckpt = tmp_path / "run.ckpt"
+    ckpt.write_bytes(b"VCK")  # killed while writing the magic bytes
+    assert run_tasks(square_sin, [1, 2], n_workers=1, checkpoint=ckpt, key="k") == [
+        square_sin(1), square_sin(2)]

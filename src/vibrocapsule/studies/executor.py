@@ -55,6 +55,11 @@ from typing import Any
 
 from ..errors import VibrocapsuleError
 
+try:
+    import fcntl
+except ImportError:  # pragma: no cover - not POSIX
+    fcntl = None
+
 __all__ = [
     "CheckpointError",
     "CheckpointMismatchError",
@@ -159,36 +164,64 @@ def read_checkpoint(path: str | os.PathLike) -> tuple[dict, dict[int, Any]]:
 
 
 class _Checkpoint:
-    """Append-only results log for one :func:`run_tasks` call."""
+    """Append-only results log for one :func:`run_tasks` call, locked while open.
+
+    The file is opened (or created) and locked with ``flock`` before it is
+    read, so two runs of one study cannot write the same log. A file holding
+    no complete header (a kill during creation) holds no results and is
+    started afresh; a file that is not a checkpoint is never overwritten.
+    """
 
     def __init__(self, path: Path, key: str, n_tasks: int):
         self.path = path
         self.done: dict[int, Any] = {}
-        if path.exists() and path.stat().st_size > 0:
-            records, good = _read_records(path)
-            if not records or not isinstance(records[0], dict) or "key" not in records[0]:
-                raise CheckpointError(f"{path}: checkpoint header is missing or damaged")
-            header = records[0]
-            if header["key"] != key or header.get("n_tasks") != n_tasks:
-                raise CheckpointMismatchError(
-                    f"{path} holds a checkpoint of a different study (other arguments); "
-                    "rerun with the original arguments to resume, or remove it or choose "
-                    "another output to start afresh"
-                )
-            for indices, values in records[1:]:
-                self.done.update(zip(indices, values, strict=True))
-            self.fh = open(path, "r+b")  # noqa: SIM115 - closed in close()
-            self.fh.truncate(good)  # drop a record cut short by a kill
-            self.fh.seek(good)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+        self.fh = os.fdopen(fd, "r+b")
+        try:
+            self._lock()
+            self._open(key, n_tasks)
+        except BaseException:
+            self.fh.close()
+            raise
+
+    def _lock(self) -> None:
+        if fcntl is None:  # pragma: no cover - not POSIX
+            return
+        try:
+            fcntl.flock(self.fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            raise CheckpointError(
+                f"{self.path} is in use by another running study; wait for it to finish"
+            ) from None
+
+    def _open(self, key: str, n_tasks: int) -> None:
+        path, fh = self.path, self.fh
+        size = os.fstat(fh.fileno()).st_size
+        head = fh.read(len(_MAGIC))
+        if size < len(_MAGIC) and _MAGIC.startswith(head):
+            records, good = [], 0  # empty, or killed while writing the magic bytes
         else:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            tmp = path.with_name(path.name + ".tmp")
-            with open(tmp, "wb") as fh:
-                fh.write(_MAGIC + _pack({"key": key, "n_tasks": n_tasks}))
-                fh.flush()
-                os.fsync(fh.fileno())
-            os.replace(tmp, path)  # the header appears atomically
-            self.fh = open(path, "ab")  # noqa: SIM115 - closed in close()
+            records, good = _read_records(path)
+        if not records or not isinstance(records[0], dict) or "key" not in records[0]:
+            # a kill while the header was written: no results yet, start afresh
+            fh.seek(0)
+            fh.truncate(0)
+            fh.write(_MAGIC + _pack({"key": key, "n_tasks": n_tasks}))
+            fh.flush()
+            os.fsync(fh.fileno())
+            return
+        header = records[0]
+        if header["key"] != key or header.get("n_tasks") != n_tasks:
+            raise CheckpointMismatchError(
+                f"{path} holds a checkpoint of a different study (other arguments); "
+                "rerun with the original arguments to resume, or remove it or choose "
+                "another output to start afresh"
+            )
+        for indices, values in records[1:]:
+            self.done.update(zip(indices, values, strict=True))
+        fh.truncate(good)  # drop a record cut short by a kill
+        fh.seek(good)
 
     def append(self, indices: list[int], values: list[Any]) -> None:
         self.fh.write(_pack((indices, values)))
