@@ -10,19 +10,26 @@ multistability along sweeps (:mod:`.multistability`).
 from __future__ import annotations
 
 from .basins import BasinResult, basins_of_attraction
-from .periodicity import detect_period, period_of_result
+from .bifurcation import BifurcationResult, bifurcation_diagram
+from .multistability import coexisting_attractors, multistability_sweep
+from .periodicity import confirmed_period, detect_period, period_of_result
 from .poincare import StroboscopicSamples, bounded_coordinates, state_scales, stroboscopic_map
 from .signature import MotionSignature, measure_signature, motion_signature, settle
 
 __all__ = [
     "BasinResult",
+    "BifurcationResult",
     "MotionSignature",
     "StroboscopicSamples",
     "basins_of_attraction",
+    "bifurcation_diagram",
     "bounded_coordinates",
+    "coexisting_attractors",
+    "confirmed_period",
     "detect_period",
     "measure_signature",
     "motion_signature",
+    "multistability_sweep",
     "period_of_result",
     "settle",
     "state_scales",
