@@ -5,8 +5,10 @@
 * a 400-point bifurcation diagram over f in [0.5, 20] Hz (Fig. 6(a)'s range),
   swept up and down while following the attractor.
 
-Reports wall time and simulated excitation periods per second on all local
-cores (``--workers`` to change). Run::
+Reports wall time, simulated excitation periods per second of wall time on all
+local cores (``--workers`` to change), and the CPU time of this process and its
+workers (periods per CPU-second does not depend on what else the machine is
+running). Run::
 
     .venv/bin/python benchmarks/bench_dynamics.py [--resolution 200] [--points 400]
 """
@@ -15,6 +17,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
+import resource
 import time
 
 import numpy as np
@@ -25,16 +29,23 @@ from vibrocapsule.analysis.bifurcation import bifurcation_diagram
 from vibrocapsule.studies.executor import available_cores
 
 
+def _cpu() -> float:
+    """CPU seconds of this process and of its finished children (the pool workers)."""
+    me = resource.getrusage(resource.RUSAGE_SELF)
+    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
+
+
 def bench_basins(resolution: int, workers: int | None) -> dict:
     params, exc = get_preset("case1"), PWMExcitation(P_d=0.1833, f=16.0, D=0.5)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), _cpu()
     b = basins_of_attraction(params, exc, resolution=resolution, n_workers=workers,
                              progress=False)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, _cpu() - c0
     periods = int(b.periods_run.sum())
     return {"study": f"basins {resolution}x{resolution} (Fig. 8)", "wall_s": wall,
-            "initial_conditions": int(b.labels.size), "periods": periods,
-            "periods_per_s": periods / wall,
+            "cpu_s": cpu, "initial_conditions": int(b.labels.size), "periods": periods,
+            "periods_per_s": periods / wall, "periods_per_cpu_s": periods / cpu,
             "attractors": [{"label": a.label, "kind": a.signature.kind,
                             "period": a.signature.period,
                             "V_avg_mm_s": a.signature.average_velocity * 1e3,
@@ -45,14 +56,15 @@ def bench_basins(resolution: int, workers: int | None) -> dict:
 def bench_bifurcation(points: int, workers: int | None) -> dict:
     params, exc = get_preset("case1"), PWMExcitation(P_d=0.1833, f=16.0, D=0.5)
     values = np.linspace(0.5, 20.0, points)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), _cpu()
     r = bifurcation_diagram(params, exc, "f", values, n_workers=workers, progress=False)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, _cpu() - c0
     opts = json.loads(r.dataset.attrs["options"])
     n_dir = r.dataset.sizes["direction"]
     periods = points * n_dir * (opts["transient"] + opts["samples"])
     return {"study": f"bifurcation {points} points x {n_dir} directions (f, Fig. 6(a))",
-            "wall_s": wall, "periods": periods, "periods_per_s": periods / wall,
+            "wall_s": wall, "cpu_s": cpu, "periods": periods,
+            "periods_per_s": periods / wall, "periods_per_cpu_s": periods / cpu,
             "hysteresis_Hz": r.hysteresis_intervals()}
 
 
@@ -62,7 +74,8 @@ def main() -> None:
     ap.add_argument("--points", type=int, default=400)
     ap.add_argument("--workers", type=int, default=None)
     args = ap.parse_args()
-    print(f"cores available: {available_cores()}")
+    print(f"cores available: {available_cores()}, load average before: "
+          f"{os.getloadavg()[0]:.2f}")
     for res in (bench_basins(args.resolution, args.workers),
                 bench_bifurcation(args.points, args.workers)):
         print(json.dumps(res, indent=1))
