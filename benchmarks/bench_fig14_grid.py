@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import time
 
 import numpy as np
@@ -33,6 +34,14 @@ from vibrocapsule.studies import sweep
 from vibrocapsule.studies.executor import available_cores
 
 F = "0.5:40:0.5"
+
+
+def _cpu() -> float:
+    """CPU seconds used so far by this process and its finished children (the workers)."""
+    me = resource.getrusage(resource.RUSAGE_SELF)
+    ch = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return me.ru_utime + me.ru_stime + ch.ru_utime + ch.ru_stime
+
 D = "0.05:0.95:0.025"
 
 
@@ -81,33 +90,41 @@ def main() -> None:
           f"{os.getloadavg()[0]:.2f} (1 min)")
     grid = {"f": F, "D": D}
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), _cpu()
     ds_n = sweep(params, exc, grid, n_workers=args.workers, progress=False)
-    t_exact_n = time.perf_counter() - t0
+    t_exact_n, c_exact_n = time.perf_counter() - t0, _cpu() - c0
     n = ds_n.status.size
-    print(f"exact, full grid ({n} points), {args.workers} workers: {t_exact_n:7.2f} s "
-          f"({1e3 * t_exact_n / n:.2f} ms/point)")
-    t0 = time.perf_counter()
+    print(f"exact, full grid ({n} points), {args.workers} workers: {t_exact_n:7.2f} s wall, "
+          f"{c_exact_n:.2f} s CPU ({1e3 * c_exact_n / n:.2f} ms CPU/point)")
+    t0, c0 = time.perf_counter(), _cpu()
     ds_1 = sweep(params, exc, grid, n_workers=1, progress=False)
-    t_exact_1 = time.perf_counter() - t0
-    print(f"exact, full grid, 1 worker : {t_exact_1:7.2f} s")
+    t_exact_1, c_exact_1 = time.perf_counter() - t0, _cpu() - c0
+    print(f"exact, full grid, 1 worker : {t_exact_1:7.2f} s wall, {c_exact_1:.2f} s CPU")
     assert ds_1.identical(ds_n), "serial and parallel results differ"
     print(f"speed-up 1 -> {args.workers} cores: {t_exact_1 / t_exact_n:.2f}x "
           "(results bit-identical)")
 
     pts, total = _subset_grid(args.euler_fraction, args.seed)
+    c0 = _cpu()
     t_eu, v_eu = _time_points(params, exc, pts, method="euler", workers=args.workers)
+    c_eu = _cpu() - c0
+    c0 = _cpu()
     t_ex_sub, v_ex = _time_points(params, exc, pts, method="exact", workers=args.workers)
+    c_ex_sub = _cpu() - c0
     scale = total / len(pts)
     t_eu_full = t_eu * scale
     what = "measured" if len(pts) == total else (
         f"extrapolated x{scale:.1f} from a random subset of {len(pts)} points (seed {args.seed})")
-    print(f"euler T/10^4, {len(pts)} points, {args.workers} workers: {t_eu:7.2f} s "
-          f"({1e3 * t_eu / len(pts):.2f} ms/point)")
-    print(f"exact,        same {len(pts)} points          : {t_ex_sub:7.2f} s")
+    print(f"euler T/10^4, {len(pts)} points, {args.workers} workers: {t_eu:7.2f} s wall, "
+          f"{c_eu:.2f} s CPU ({1e3 * c_eu / len(pts):.2f} ms CPU/point)")
+    print(f"exact,        same {len(pts)} points          : {t_ex_sub:7.2f} s wall, "
+          f"{c_ex_sub:.2f} s CPU")
     print(f"euler, full grid ({what}): {t_eu_full:7.1f} s")
     print(f"ratio euler / exact, same subset : {t_eu / t_ex_sub:6.1f}x")
-    print(f"ratio euler / exact, full grid   : {t_eu_full / t_exact_n:6.1f}x")
+    print(f"ratio euler / exact, full grid   : {t_eu_full / t_exact_n:6.1f}x wall, "
+          f"{c_eu * scale / c_exact_n:.1f}x CPU")
+    print(f"CPU-bound wall estimate on {args.workers} idle cores: exact full grid "
+          f"{c_exact_n / args.workers:.2f} s")
     dv = np.abs(v_eu - v_ex)
     print(f"|V_euler - V_exact| on the subset: median {1e3 * np.median(dv):.4f} mm/s, "
           f"max {1e3 * dv.max():.4f} mm/s")

@@ -278,21 +278,23 @@ def reproduce(
                                   data_dir / f"sensitivity_N0-{n0}_Na-{na}.nc",
                                   transient_periods=n0, periods=na, **run)
             data.append(data_dir / f"sensitivity_N0-{n0}_Na-{na}.nc")
-            sens_rows.append((f"rest, N_0 = {n0}, N_a = {na}", _grid_optima(ds)))
+            sens_rows.append((f"rest, N_0 = {n0}, N_a = {na}", _grid_optima(ds), ds))
         say("sensitivity: initial conditions")
         x0 = (std.G_2, 0.0, 0.0, 0.0)
         ds = study("sensitivity_initial_forward-contact", std, exc14,
                    {"f": SENSITIVITY_F, "D": FIG14["D"]}, initial_state=x0)
         sens_rows.append(("start with the shaft at the forward constraint (X_m = G_2)",
-                          _grid_optima(ds)))
+                          _grid_optima(ds), ds))
         ds = study("sensitivity_follow_D", std, exc14, {"f": SENSITIVITY_F, "D": FIG14["D"]},
                    initial="follow")
         for b in ("up", "down"):
-            sens_rows.append((f"follow along D, sweep {b}", _grid_optima(ds, branch=b)))
+            sens_rows.append((f"follow along D, sweep {b}", _grid_optima(ds, branch=b),
+                              ds.sel(branch=b)))
         ds = study("sensitivity_follow_f", std, exc14, {"D": FIG14["D"], "f": SENSITIVITY_F},
                    initial="follow")
         for b in ("up", "down"):
-            sens_rows.append((f"follow along f, sweep {b}", _grid_optima(ds, branch=b)))
+            sens_rows.append((f"follow along f, sweep {b}", _grid_optima(ds, branch=b),
+                              ds.sel(branch=b)))
         stage["Fig. 14: sensitivity (window, initial conditions)"] = time.perf_counter() - t0
 
     # ------------------------------------------------------------ figures
@@ -615,15 +617,22 @@ def _sensitivity_section(sens_rows, n0, na):
     L = ["## Sensitivity of the Fig. 14 optima to the window and initial conditions", "",
          f"Exact, on the sub-map f = {SENSITIVITY_F.replace(':', ' to ', 1).split(':')[0]} Hz "
          "(step 0.5) x D = 0.05 to 0.95 (step 0.025), which holds all four optima. The first "
-         f"row is the default (rest, N_0 = {n0}, N_a = {na}). Cells: value at (f [Hz], D).", "",
+         f"row is the default (rest, N_0 = {n0}, N_a = {na}). Cells: value at (f [Hz], D). "
+         "The last two columns compare the whole sub-map with the default: the largest "
+         "velocity difference and the number of grid points (of "
+         f"{sens_rows[0][2]['average_velocity'].size}) differing by more than 0.1 mm/s.", "",
          "| Window / initial condition | fastest forward [mm/s] | fastest backward [mm/s] | "
-         "most efficient forward [mm/J] | most efficient backward [mm/J] |",
-         "|---|---|---|---|---|"]
-    for label, opt in sens_rows:
+         "most efficient forward [mm/J] | most efficient backward [mm/J] | max dV [mm/s] | "
+         "points dV > 0.1 mm/s |",
+         "|---|---|---|---|---|---|---|"]
+    ref = sens_rows[0][2]["average_velocity"]
+    for label, opt, ds in sens_rows:
         cells = []
         for k, (index, _) in OBJECTIVES.items():
             pt, v, e = opt[k]
             cells.append(f"{(v if index == 0 else e) * 1e3:.2f} at ({pt['f']:g}, {pt['D']:g})")
+        dv = np.abs(ds["average_velocity"] - ref).values * 1e3
+        cells += [f"{np.nanmax(dv):.2f}", f"{int(np.sum(dv > 0.1))}"]
         L.append(f"| {label} | " + " | ".join(cells) + " |")
     L.append("")
     return L
