@@ -58,6 +58,46 @@ MIN_LEVEL_CONTRAST = 8.0
 
 
 @dataclass(frozen=True)
+class PWMTiming:
+    """The set of PWM timings consistent with the sampled edges.
+
+    Edge ``k`` of a kind (rising or falling) crossed 50 % inside the sample
+    interval ``[lo_k, hi_k]``, so the period ``T`` and that kind's phase ``a``
+    (the edge time of period 0) satisfy ``lo_k <= a + n_k T <= hi_k``. The set
+    is convex; :meth:`at` maps the unit cube onto it, which lets a fit move the
+    timing anywhere the data allow without ever moving an edge across a sample.
+
+    Attributes
+    ----------
+    period_range : tuple of float
+        Feasible ``T``. [s]
+    n_rise, lo_rise, hi_rise, n_fall, lo_fall, hi_fall : ndarray
+        Period numbers and sample intervals of the edges. [-], [s]
+    """
+
+    period_range: tuple[float, float]
+    n_rise: np.ndarray
+    lo_rise: np.ndarray
+    hi_rise: np.ndarray
+    n_fall: np.ndarray
+    lo_fall: np.ndarray
+    hi_fall: np.ndarray
+
+    def at(self, tau: float, u_rise: float, u_fall: float) -> tuple[float, float, float]:
+        """``(T, phase, falling phase)`` at unit-cube coordinates (0.5, 0.5, 0.5 = centre). [s]"""
+        t_lo, t_hi = self.period_range
+        T = t_lo + float(tau) * (t_hi - t_lo)
+        out = [T]
+        for n, lo, hi, u in ((self.n_rise, self.lo_rise, self.hi_rise, u_rise),
+                             (self.n_fall, self.lo_fall, self.hi_fall, u_fall)):
+            a_lo, a_hi = float(np.max(lo - n * T)), float(np.min(hi - n * T))
+            if a_hi < a_lo:  # only when the period range came from a subsample of edges
+                a_lo = a_hi = 0.5 * (a_lo + a_hi)
+            out.append(a_lo + float(u) * (a_hi - a_lo))
+        return out[0], out[1], out[2]
+
+
+@dataclass(frozen=True)
 class PWMDetection:
     """The PWM excitation of Eq. (5) as seen in a voltage record.
 
@@ -82,6 +122,8 @@ class PWMDetection:
         50 % level used for the edge times. [V]
     rising, falling : ndarray
         Interpolated edge times. [s]
+    timing : PWMTiming
+        Every ``(T, phase, falling phase)`` consistent with the sampled edges.
     """
 
     frequency: float
@@ -95,6 +137,7 @@ class PWMDetection:
     threshold: float
     rising: np.ndarray
     falling: np.ndarray
+    timing: PWMTiming
 
     @property
     def period(self) -> float:
@@ -170,7 +213,7 @@ def _interval_fit(n_r, lo_r, hi_r, n_f, lo_f, hi_f):
         return None
     T = 0.5 * (t_lo + t_hi)
     out = [T]
-    ranges = []
+    ranges = [(float(t_lo), float(t_hi))]
     for n, lo, hi in ((n_r, lo_r, hi_r), (n_f, lo_f, hi_f)):
         a_lo, a_hi = np.max(lo - n * T), np.min(hi - n * T)
         if a_lo > a_hi:
@@ -255,8 +298,10 @@ def detect_pwm(time, voltage, *, source: str = "<memory>") -> PWMDetection:
     fit = _interval_fit(n_r, r_cross[:, 1] - eps, r_cross[:, 2] + eps,
                         n_f, f_cross[:, 1] - eps, f_cross[:, 2] + eps)
     h = float(np.median(np.diff(t)))
+    lo_r, hi_r = r_cross[:, 1] - eps, r_cross[:, 2] + eps
+    lo_f, hi_f = f_cross[:, 1] - eps, f_cross[:, 2] + eps
     if fit is not None:
-        fit, (r_range, f_range) = fit
+        fit, (t_range, r_range, f_range) = fit
     else:
         design = np.zeros((rising.size + falling.size, 3))
         design[:, 0] = np.concatenate([n_r, n_f])
@@ -266,10 +311,14 @@ def detect_pwm(time, voltage, *, source: str = "<memory>") -> PWMDetection:
         fit = tuple(float(x) for x in coef)
         r_range = (fit[1] - 0.5 * h, fit[1] + 0.5 * h)
         f_range = (fit[2] - 0.5 * h, fit[2] + 0.5 * h)
+        t_range = (fit[0], fit[0])
+        n_r, lo_r, hi_r = np.zeros(1), np.array([r_range[0]]), np.array([r_range[1]])
+        n_f, lo_f, hi_f = np.zeros(1), np.array([f_range[0]]), np.array([f_range[1]])
     T, a_r, a_f = fit
     duty = ((a_f - a_r) / T) % 1.0
     tol = 0.5 * float(np.median(np.diff(t)))
-    shift = np.floor((a_r - (t[0] - tol)) / T) * T
+    k = np.floor((a_r - (t[0] - tol)) / T)
+    shift = k * T
     phase = a_r - shift
     fall = a_f - shift
     # plateaus: samples in the outer bands whose neighbours are in the same band
@@ -288,7 +337,8 @@ def detect_pwm(time, voltage, *, source: str = "<memory>") -> PWMDetection:
                         falling_phase=float(fall),
                         falling_range=(f_range[0] - shift, f_range[1] - shift),
                         u_on=u_on_mean, u_off=u_off_mean, threshold=thr,
-                        rising=rising, falling=falling)
+                        rising=rising, falling=falling,
+                        timing=PWMTiming(t_range, n_r + k, lo_r, hi_r, n_f + k, lo_f, hi_f))
 
 
 @dataclass(frozen=True)

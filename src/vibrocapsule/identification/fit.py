@@ -13,10 +13,14 @@ runs". :func:`fit_stiffness_damping_least_squares` does exactly that:
    range; samples taken while the voltage is switching left out, since the
    force is ambiguous there), each divided by its noise level so that the sum of squares is a
    log-likelihood.
-3. The cost surface of an impacting system is rough (impacts appear and vanish
-   as parameters change), so a global stage evaluates a scrambled Sobol design
-   in the log-parameter box, and a bounded trust-region least-squares
-   (:func:`scipy.optimize.least_squares`) is run from the best few points.
+3. The cost surface of an impacting system is rough (impacts and stick phases
+   appear and vanish as parameters change, and a small error accumulates into
+   a drift of the capsule), so a global stage evaluates a scrambled Sobol
+   design in the log-parameter box on the first period, and bounded
+   trust-region least squares (:func:`scipy.optimize.least_squares`) runs from
+   the base point and the best Sobol points, continued over doubling time
+   spans up to the whole record. The PWM timing (period, rising and falling
+   phase) is fitted too, within the set consistent with the sampled edges.
 4. Confidence intervals come from the Jacobian at the optimum,
    ``cov = s^2 (J^T J)^{-1}``; a parameter the data cannot determine (a zero
    or dependent Jacobian column, or ``k_2`` when the best fit has no forward
@@ -31,13 +35,14 @@ import math
 import time as _time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from types import SimpleNamespace
 
 import numpy as np
 from scipy.optimize import least_squares
 from scipy.stats import qmc
 
 from ..errors import ParameterError, VibrocapsuleError
-from ..experiment.processing import SCHMITT_HIGH, SCHMITT_LOW, detect_pwm
+from ..experiment.processing import SCHMITT_HIGH, SCHMITT_LOW, PWMTiming, detect_pwm
 from ..experiment.recording import STANDARD_GRAVITY_UNIT, Recording
 from ..parameters import CapsuleParameters, PWMExcitation, field_spec
 from ..simulation import simulate
@@ -77,8 +82,9 @@ class RunFit:
         Impacts of the best-fit simulation over the fitted span.
     n_simulations : int
         Simulations used by this run's fit.
-    optimizer : scipy.optimize.OptimizeResult
-        The winning local least-squares result (in log-parameters).
+    optimizer : types.SimpleNamespace
+        The winning local least-squares result: ``x`` (log-parameters, then the
+        PWM timing coordinates), ``cost``, ``jac``, ``nfev``, ``status``, ``message``.
     """
 
     source: str
@@ -183,11 +189,11 @@ def _noise_level(x: np.ndarray, floor: float) -> float:
 class _Problem:
     """One recording prepared for fitting.
 
-    ``t`` are the kept sample times (recording clock); the PWM's first rising
-    edge is at ``phase + delta_r`` and its first falling edge at
-    ``fall + delta_f``, the offsets ``delta`` [s] being nuisance parameters
-    bounded by ``r_bounds`` and ``f_bounds`` (the ranges consistent with the
-    sampled edges, :func:`~vibrocapsule.experiment.detect_pwm`).
+    ``t`` are the kept sample times (recording clock). With a detected
+    excitation, ``timing`` is the set of PWM timings consistent with the
+    sampled edges (:class:`~vibrocapsule.experiment.processing.PWMTiming`) and
+    the fit moves within it through three unit-cube coordinates; with a given
+    excitation the PWM starts at the first sample and ``timing`` is None.
     """
 
     source: str
@@ -200,10 +206,8 @@ class _Problem:
     sigma_a: float
     a_range: float
     excitation: PWMExcitation
+    timing: PWMTiming | None
     phase: float
-    fall: float
-    r_bounds: tuple[float, float]
-    f_bounds: tuple[float, float]
     periods: int
     transient: int
 
@@ -212,8 +216,7 @@ class _Problem:
         if periods >= self.periods:
             return self
         T = self.excitation.period
-        n = int(np.searchsorted(self.t, self.phase + self.r_bounds[0] + periods * T,
-                                side="right"))
+        n = int(np.searchsorted(self.t, self.phase + periods * T, side="right"))
         nx = int(self.mask[:n].sum())
         a_mask = self.a_mask[:n] if self.a_mask is not None else None
         a = self.a[: int(a_mask.sum())] if a_mask is not None else None
@@ -221,36 +224,31 @@ class _Problem:
                                    x=self.x[:nx], a=a, periods=periods)
 
     @property
-    def nuisance(self) -> list[int]:
-        """Indices (0 rising, 1 falling) of the timing offsets that are free."""
-        out = []
-        for k, (lo, hi) in enumerate((self.r_bounds, self.f_bounds)):
-            if hi - lo > 0:
-                out.append(k)
-        return out
+    def n_nuisance(self) -> int:
+        """Number of timing coordinates the fit may move (0 or 3)."""
+        return 0 if self.timing is None else 3
 
 
 def _prepare(rec: Recording, base: CapsuleParameters, transient: int, use_acceleration: bool,
              noise: Mapping[str, float] | None, a_range: float,
              excitation: PWMExcitation | None) -> _Problem:
     h = 1.0 / rec.sampling_rate
-    excitation_detected = excitation is None
+    timing = det = None
     if excitation is None:
         det = detect_pwm(rec.time, rec.voltage, source=rec.source)
         P_d = base.k_i * det.u_on / base.R_s
         excitation = PWMExcitation(P_d=max(P_d, 0.0), f=det.frequency, D=det.duty)
-        phase, fall = det.phase, det.falling_phase
-        r_bounds = (det.phase_range[0] - phase, det.phase_range[1] - phase)
-        f_bounds = (det.falling_range[0] - fall, det.falling_range[1] - fall)
+        phase = det.phase
+        timing = det.timing
+        corners = [timing.at(a, b, 0.5) for a in (0.0, 1.0) for b in (0.0, 1.0)]
+        earliest = min(c[1] for c in corners)
+        latest = max(c[1] for c in corners)
     else:
-        phase = float(rec.time[0])
-        fall = phase + excitation.D * excitation.period
-        r_bounds = f_bounds = (0.0, 0.0)
+        phase = earliest = latest = float(rec.time[0])
     T = excitation.period
-    start = phase + max(r_bounds[1], 0.0)
-    keep = rec.time >= start - 1e-9 * h
+    keep = rec.time >= latest - 1e-9 * h
     t = rec.time[keep]
-    periods = max(1, int(math.ceil((t[-1] - phase - r_bounds[0]) / T * (1 - 1e-12))))
+    periods = max(1, int(math.ceil((t[-1] - earliest) / T * (1 - 1e-12))))
     mask = t - phase >= transient * T - 0.5 * h
     if mask.sum() < 10:
         raise ParameterError(
@@ -260,7 +258,7 @@ def _prepare(rec: Recording, base: CapsuleParameters, transient: int, use_accele
     a = a_mask = None
     if use_acceleration and rec.has_acceleration:
         a_mask = mask.copy()
-        if excitation_detected:
+        if det is not None:
             # samples taken while the solenoid switches: the force is ambiguous there
             u = rec.voltage[keep]
             lo_u, span = det.u_off, det.u_on - det.u_off
@@ -273,14 +271,15 @@ def _prepare(rec: Recording, base: CapsuleParameters, transient: int, use_accele
     if a is not None:
         sa = noise.get("acceleration") or _noise_level(a, 1e-6 + 1e-6 * float(np.ptp(a)))
     return _Problem(rec.source, t, mask, a_mask, x, a, float(sx), float(sa), a_range,
-                    excitation, phase, fall, r_bounds, f_bounds, periods, transient)
+                    excitation, timing, phase, periods, transient)
 
 
 class _Model:
     """Residual function of one run, counting simulations.
 
     The unknowns are ``log(p / p_ref)`` for the fitted parameters followed by
-    the free PWM timing offsets in units of the sample interval.
+    the PWM timing coordinates in ``[0, 1]`` (period, rising and falling phase
+    within the set consistent with the sampled edges).
     """
 
     def __init__(self, prob: _Problem, base: CapsuleParameters, names: Sequence[str],
@@ -294,24 +293,21 @@ class _Model:
         return len(self.names)
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        """Bounds of the timing offsets (units of ``h``)."""
-        b = (self.prob.r_bounds, self.prob.f_bounds)
-        lo = np.array([b[k][0] / self.h for k in self.prob.nuisance])
-        hi = np.array([b[k][1] / self.h for k in self.prob.nuisance])
-        return lo, hi
+        """Bounds of the timing coordinates."""
+        k = self.prob.n_nuisance
+        return np.zeros(k), np.ones(k)
 
     def build(self, z):
         z = np.asarray(z, dtype=float)
         values = self.ref * np.exp(z[: self.n_params])
-        offsets = [0.0, 0.0]
-        for k, dz in zip(self.prob.nuisance, z[self.n_params:], strict=True):
-            offsets[k] = float(dz) * self.h
         phys = {n: float(v) for n, v in zip(self.names, values, strict=True) if n != "P_d"}
         exc = self.prob.excitation
-        T = exc.period
-        rise = self.prob.phase + offsets[0]
-        D = (self.prob.fall + offsets[1] - rise) / T
-        changes = {"D": min(max(D, 1e-9), 1 - 1e-9)}
+        changes = {}
+        rise = self.prob.phase
+        if self.prob.timing is not None:
+            T, rise, fall = self.prob.timing.at(*z[self.n_params:self.n_params + 3])
+            changes["f"] = 1.0 / T
+            changes["D"] = min(max((fall - rise) / T, 1e-9), 1 - 1e-9)
         if "P_d" in self.names:
             changes["P_d"] = float(values[self.names.index("P_d")])
         return self.base.replace(**phys), exc.replace(**changes), rise
@@ -320,8 +316,9 @@ class _Model:
         params, exc, rise = self.build(z)
         self.n_sims += 1
         t_sim = np.maximum(self.prob.t - rise, 0.0)
+        n = max(self.prob.periods, int(math.ceil(t_sim[-1] * exc.f * (1 - 1e-12))))
         return simulate(params, exc, transient_periods=self.prob.transient,
-                        periods=max(1, self.prob.periods - self.prob.transient),
+                        periods=max(1, n - self.prob.transient),
                         t_eval=t_sim, record_events=False)
 
     def residuals(self, z):
@@ -371,11 +368,14 @@ def _fit_one(prob, base, names, ref, h, lo, hi, n_global, n_starts, rng_seed, ma
              first_span):
     """Global-then-local fit of one run, continued over doubling time spans.
 
-    The global Sobol stage and the multi-start local fits use the first
-    ``first_span`` periods, where the cost is smoothest (errors in the
-    parameters have not yet accumulated into a drift of the capsule); each
-    longer span is then fitted from the previous optimum. Returns the model on
-    the whole record, the final least-squares result and the simulation count.
+    The global Sobol stage ranks its points on the first ``first_span``
+    periods, where the cost is smoothest (parameter errors have not yet
+    accumulated into a drift of the capsule, and the stick-slip sequence is
+    still the recorded one). From the base point and the best ``n_starts - 1``
+    Sobol points, a local fit on that span is continued over doubling spans up
+    to the whole record, each fit starting from the last; the lowest final
+    cost wins. Returns the winning model (whole record), its least-squares
+    result and the number of simulations.
     """
     p = len(names)
     spans = _spans(prob.periods, first_span)
@@ -390,24 +390,52 @@ def _fit_one(prob, base, names, ref, h, lo, hi, n_global, n_starts, rng_seed, ma
     order = [0, *[k for k in np.argsort(costs) if k != 0][: max(0, n_starts - 1)]]
     full_lo, full_hi = np.concatenate([lo, n_lo]), np.concatenate([hi, n_hi])
     span = full_hi - full_lo
-    scale = np.concatenate([np.ones(p), np.maximum(n_hi - n_lo, 1e-3)])
+    scale = np.concatenate([np.ones(p), 0.5 * np.ones(n_lo.size)])
 
     def local(m, z0):
         z0 = np.clip(z0, full_lo + 1e-6 * span, full_hi - 1e-6 * span)
-        return least_squares(m.residuals, z0, bounds=(full_lo, full_hi), method="trf",
-                             x_scale=scale, diff_step=1e-4, max_nfev=max_nfev)
+        # A parameter the span does not exercise (k_2 before any forward impact)
+        # leaves the exact simulation bit-for-bit unchanged: freeze it for this
+        # span, else the optimiser wanders along a flat direction to max_nfev.
+        r0 = m.residuals(z0)
+        free = []
+        for j in range(z0.size):
+            if j >= p:
+                free.append(j)
+                continue
+            probe = z0.copy()
+            probe[j] += 1e-3 if probe[j] + 1e-3 <= full_hi[j] else -1e-3
+            if not np.array_equal(m.residuals(probe), r0):
+                free.append(j)
+        free = np.asarray(free, dtype=int)
 
-    best = None
+        def fun(y):
+            z = z0.copy()
+            z[free] = y
+            return m.residuals(z)
+
+        sol = least_squares(fun, z0[free], bounds=(full_lo[free], full_hi[free]),
+                            method="trf", x_scale=scale[free], diff_step=1e-4,
+                            max_nfev=max_nfev)
+        x = z0.copy()
+        x[free] = sol.x
+        jac = np.zeros((sol.fun.size, z0.size))
+        jac[:, free] = sol.jac
+        return SimpleNamespace(x=x, cost=float(sol.cost), jac=jac, nfev=sol.nfev,
+                               status=sol.status, message=sol.message)
+
+    n_later = 0
+    best = best_model = None
     for k in order:
         sol = local(model, candidates[k])
+        m = model
+        for periods in spans[1:]:
+            m = _Model(prob.prefix(periods), base, names, ref, h)
+            sol = local(m, sol.x)
+            n_later += m.n_sims
         if best is None or sol.cost < best.cost:
-            best = sol
-    n_sims = model.n_sims
-    for periods in spans[1:]:
-        model = _Model(prob.prefix(periods), base, names, ref, h)
-        best = local(model, best.x)
-        n_sims += model.n_sims
-    return model, best, n_sims
+            best, best_model = sol, m
+    return best_model, best, model.n_sims + n_later
 
 
 def _covariance(sol, names, source):
@@ -466,7 +494,7 @@ def fit_stiffness_damping_least_squares(
     n_global: int = 32,
     n_starts: int = 3,
     max_nfev: int = 200,
-    first_span: int = 12,
+    first_span: int = 1,
     seed: int = 0,
 ) -> IdentificationResult:
     """Identify ``k_1, k_2, k_3, c`` (optionally ``mu``, ``P_d``) from recordings, Sec. 3.2.
@@ -506,9 +534,10 @@ def fit_stiffness_damping_least_squares(
         Local least-squares starts from the best global points.
     max_nfev : int, default 200
         Residual evaluations per local start.
-    first_span : int, default 12
+    first_span : int, default 1
         Periods used by the global stage and the first local fits; the span then
-        doubles up to the whole record, each fit starting from the last.
+        doubles up to the whole record, each fit starting from the last (one
+        period from rest is where the cost surface is smoothest).
     seed : int, default 0
         Seed of the Sobol scrambling.
 
