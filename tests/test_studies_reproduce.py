@@ -1,0 +1,89 @@
+"""reproduce: the paper's constants, the threshold and optimum extraction; end to end (slow)."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+
+from vibrocapsule import PWMExcitation, get_preset, simulate
+from vibrocapsule.studies.paper_values import CLAIMS, EXPERIMENTAL, FIG14, SWEEPS
+from vibrocapsule.studies.reproduce import MOVE_THRESHOLD, THRESHOLD_RESOLUTION, _grid_optima
+from vibrocapsule.studies.reproduce import _threshold as threshold
+from vibrocapsule.studies.sweep import sweep
+
+#: Section 4.4: the four Fig. 14 optima (mm/s, mm/J) and Case 2's numerical threshold (mN).
+FIG14_OPTIMA = {"fastest_forward": 8.49, "fastest_backward": -4.9,
+                "most_efficient_forward": 19.78, "most_efficient_backward": -18.74}
+CASE2_THRESHOLD_MN = 261.1
+
+
+def test_paper_constants_are_as_printed():
+    by_stat = {c.statistic: c for c in CLAIMS if c.sweep == "fig14"}
+    for name, value in FIG14_OPTIMA.items():
+        assert by_stat[name].value == value and by_stat[name].source == "numerical"
+    t = next(c for c in CLAIMS if c.key == "fig9b_threshold_num")
+    assert t.value == CASE2_THRESHOLD_MN and t.source == "numerical"
+    assert next(c for c in EXPERIMENTAL if c.key == "fig9b_threshold_exp").value == 213.9
+    assert FIG14["P_d"] == 0.070  # Table 2
+
+
+def test_every_claim_refers_to_a_computed_study():
+    keys = {s.key for s in SWEEPS} | {"fig14"}
+    for c in (*CLAIMS, *EXPERIMENTAL):
+        assert c.sweep in keys, c.key
+        assert c.source in ("numerical", "figure", "experimental")
+
+
+def test_sweep_conditions_follow_the_captions():
+    by_key = {s.key: s for s in SWEEPS}
+    # Fig. 9(b): f = 18.5 Hz, D = 0.5, P_d in [20, 340] mN
+    s = by_key["fig9b"]
+    assert (s.case, s.symbol, s.f, s.D, s.lo, s.hi) == ("case2", "P_d", 18.5, 0.5, 0.02, 0.34)
+    # Fig. 11(c): P_d = 282.6 mN, f = 15 Hz, D in [0.05, 0.95]
+    s = by_key["fig11c"]
+    assert (s.case, s.symbol, s.P_d, s.f, s.lo, s.hi) == ("case3", "D", 0.2826, 15.0, 0.05, 0.95)
+
+
+def test_threshold_brackets_the_onset_of_motion():
+    params = get_preset("case2")
+    exc = PWMExcitation(P_d=0.2, f=18.5, D=0.5)
+    window = {"n0": 10, "na": 10}
+    grid = np.array([0.25, 0.26, 0.27, 0.28])
+    ds = sweep(params, exc, {"P_d": grid}, transient_periods=10, periods=10, n_workers=1)
+    pd = threshold(params, exc, grid, ds.average_velocity.values, method="exact", steps=10,
+                   **window)
+    # oracle: direct runs just above and just below the returned amplitude
+    above = simulate(params, exc.replace(P_d=pd), transient_periods=10, periods=10)
+    below = simulate(params, exc.replace(P_d=pd - THRESHOLD_RESOLUTION), transient_periods=10,
+                     periods=10)
+    assert abs(above.average_velocity) >= MOVE_THRESHOLD
+    assert abs(below.average_velocity) < MOVE_THRESHOLD
+
+
+def test_grid_optima_pick_the_extremes():
+    ds = sweep(get_preset("standard"), PWMExcitation(0.07, 35.0, 0.4),
+               {"f": [34.0, 38.0], "D": [0.1, 0.375, 0.6]}, transient_periods=10, periods=10,
+               n_workers=1)
+    opt = _grid_optima(ds)
+    v, e = ds.average_velocity.values, ds.efficiency.values
+    assert opt["fastest_forward"][1] == v.max()
+    assert opt["fastest_backward"][1] == v.min()
+    assert opt["most_efficient_forward"][2] == e.max()
+    assert opt["most_efficient_backward"][2] == e.min()
+    i, j = np.unravel_index(np.argmax(v), v.shape)
+    assert opt["fastest_forward"][0] == {"f": [34.0, 38.0][i], "D": [0.1, 0.375, 0.6][j]}
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(os.environ.get("VIBROCAPSULE_SLOW") != "1",
+                    reason="end-to-end reproduce takes ~2 min; set VIBROCAPSULE_SLOW=1")
+def test_reproduce_end_to_end(tmp_path):
+    from vibrocapsule.studies.reproduce import reproduce
+
+    r = reproduce(tmp_path)
+    text = r.report.read_text()
+    for c in CLAIMS:
+        assert c.quantity in text
+    assert all(p.exists() for p in r.figures)
