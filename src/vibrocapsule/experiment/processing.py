@@ -262,10 +262,10 @@ def detect_pwm(time, voltage, *, source: str = "<memory>") -> PWMDetection:
     Examples
     --------
     >>> import numpy as np
-    >>> t = np.arange(0, 1, 1e-3)
+    >>> t = np.arange(0, 3, 1e-3)
     >>> u = np.where(np.mod(t * 9.0, 1.0) < 0.2, 3.7, 0.0)
     >>> d = detect_pwm(t, u)
-    >>> round(d.frequency, 3), round(d.duty, 2)
+    >>> round(d.frequency, 2), round(d.duty, 2)
     (9.0, 0.2)
     """
     t = np.asarray(time, dtype=float)

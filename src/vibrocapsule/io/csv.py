@@ -8,7 +8,8 @@ also carry its unit, ``displacement [mm]`` or ``displacement (mm)``. Lines
 starting with ``#`` are comments.
 
 >>> from vibrocapsule.io.csv import read_csv  # doctest: +SKIP
->>> rec = read_csv("run.csv", columns={"displacement": "X"}, units={"displacement": "mm"})
+>>> rec = read_csv("run.csv", columns={"displacement": "X"},
+...                units={"displacement": "mm"})  # doctest: +SKIP
 """
 
 from __future__ import annotations
