@@ -8,19 +8,30 @@
   paper's numerical claims with the model.
 * :mod:`~vibrocapsule.studies.executor`: the parallel, resumable layer
   (:func:`run_tasks`) shared with the nonlinear-dynamics analyses.
+
+The functions ``sweep``, ``optimise`` and ``reproduce`` share their names with
+the modules defining them; import module-level helpers with
+``from vibrocapsule.studies.sweep import ...`` (which always resolves the module).
 """
 
 from __future__ import annotations
 
 from .executor import run_tasks
 from .grid import SYMBOLS, parse_values
+from .optimise import OBJECTIVES, OptimisationResult, optimise
+from .reproduce import ReproduceResult, reproduce
 from .sweep import VARIABLES, load_study, save_study, study_key, sweep, sweep_to_file
 
 __all__ = [
+    "OBJECTIVES",
+    "OptimisationResult",
+    "ReproduceResult",
     "SYMBOLS",
     "VARIABLES",
     "load_study",
+    "optimise",
     "parse_values",
+    "reproduce",
     "run_tasks",
     "save_study",
     "study_key",
