@@ -79,6 +79,16 @@ def test_plot_a_map(tmp_path, capsys):
     capsys.readouterr()
 
 
+def test_plot_a_slice_of_a_3d_study(tmp_path, capsys):
+    out = tmp_path / "cube.nc"
+    assert main(["sweep", "--frequency", "8,12", "--duty", "0.3,0.5", "--mu", "0.25,0.3",
+                 "--out", str(out), *FAST]) == 0
+    _one_line_error(capsys, ["plot", str(out)], "3 symbols")
+    _one_line_error(capsys, ["plot", str(out), "--select", "k_2=1"], "not a dimension")
+    assert main(["plot", str(out), "--select", "mu=0.26", "--out", str(tmp_path / "c.png")]) == 0
+    assert (tmp_path / "c.png").exists()
+
+
 def test_optimise_json(capsys):
     argv = ["optimise", "--preset", "standard", "--amplitude", "0.07", "--frequency", "34:38",
             "--duty", "0.3:0.5", "--frequency-step", "2", "--duty-step", "0.1", "--starts", "1",

@@ -300,7 +300,34 @@ def _register_plot(sub) -> None:
                    help="figure to write (default FILE.png next to the study)")
     p.add_argument("--variable", action="append", default=None, metavar="NAME",
                    help="variable to draw (repeatable; default average_velocity and efficiency)")
+    p.add_argument("--select", action="append", default=None, metavar="SYMBOL=VALUE",
+                   help="fix a swept symbol at its nearest grid value (repeatable), e.g. to "
+                        "draw a 2-D slice of a 3-D study; branch=up|down for follow studies")
     p.set_defaults(handler=run_plot)
+
+
+def select_from_args(ds, selections):
+    """Apply ``--select SYMBOL=VALUE`` options (nearest grid value; ``branch`` by name)."""
+    for text in selections or ():
+        name, sep, value = text.partition("=")
+        name = name.strip()
+        if not sep or not name:
+            raise ParameterError(f"--select expects SYMBOL=VALUE; got {text!r}")
+        if name not in ds.dims:
+            raise ParameterError(
+                f"--select {name}: not a dimension of this study ({', '.join(map(str, ds.dims))})"
+            )
+        if name == "branch":
+            if value not in list(ds["branch"].values):
+                raise ParameterError(f"--select branch must be up or down; got {value!r}")
+            ds = ds.sel(branch=value)
+            continue
+        try:
+            x = float(value)
+        except ValueError:
+            raise ParameterError(f"--select {name} expects a number; got {value!r}") from None
+        ds = ds.sel({name: x}, method="nearest")
+    return ds
 
 
 def run_plot(args: argparse.Namespace) -> int:
@@ -310,7 +337,7 @@ def run_plot(args: argparse.Namespace) -> int:
     from ..plotting.study import plot_study
     from ..studies.sweep import load_study
 
-    ds = load_study(args.study)
+    ds = select_from_args(load_study(args.study), args.select)
     out = Path(args.out) if args.out else Path(args.study).with_suffix(".png")
     variables = tuple(args.variable) if args.variable else ("average_velocity", "efficiency")
     plot_study(ds, out, variables=variables,

@@ -51,6 +51,10 @@ EULER_STEPS = {"f": 0.5, "P_d": 0.010, "D": 0.05}
 #: Frequencies of the Fig. 14 Euler check: the part of the map holding all
 #: four optima (the paper's and ours). [Hz]
 FIG14_EULER_F = "30:40:0.5"
+#: Coarse full Fig. 14 grid of the Euler map check (nodes of the exact map). [Hz], [-]
+FIG14_EULER_COARSE = {"f": "0.5:40:2.5", "D": "0.05:0.95:0.1"}
+#: Frequency bands [lo, hi) in which the coarse Euler map is compared. [Hz]
+FIG14_EULER_BANDS = ((0.0, 5.0), (5.0, 15.0), (15.0, 30.0), (30.0, 41.0))
 #: A Fig. 14 point where Euler at T/10^4 is far from the exact solution: at
 #: f = 0.5 Hz the step T/10^4 = 0.2 ms is not small against the contact
 #: period 2 pi sqrt(M_m / k_2) = 2.1 ms of the standard capsule.
@@ -244,6 +248,7 @@ def reproduce(
                        transient_periods=transient_periods, periods=periods, **run)
     stage["Fig. 14: refinement"] = time.perf_counter() - t0
     euler_opt = None
+    euler_map_check = None
     if euler:
         t0 = time.perf_counter()
         say(f"Fig. 14: Euler check on f = {FIG14_EULER_F} Hz")
@@ -251,6 +256,19 @@ def reproduce(
                        method="euler", steps_per_period=euler_steps)
         euler_opt = _grid_optima(map14e)
         stage["Fig. 14: Euler sub-map"] = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        say(f"Fig. 14: coarse Euler map (f = {FIG14_EULER_COARSE['f']}, "
+            f"D = {FIG14_EULER_COARSE['D']})")
+        coarse = study("fig14_euler_coarse", std, exc14, dict(FIG14_EULER_COARSE),
+                       method="euler", steps_per_period=euler_steps)
+        ref = map14["average_velocity"].sel(f=coarse["f"], D=coarse["D"])
+        dv = np.abs(coarse["average_velocity"] - ref)
+        bands = []
+        for lo, hi in FIG14_EULER_BANDS:
+            sel = dv.where((coarse["f"] >= lo) & (coarse["f"] < hi))
+            bands.append((lo, hi, float(sel.max()), float(sel.median()), int(sel.count())))
+        euler_map_check = bands
+        stage["Fig. 14: coarse Euler map"] = time.perf_counter() - t0
 
     caveat = None
     if euler:
@@ -336,7 +354,7 @@ def reproduce(
     report = out / "report.md"
     report.write_text(_report_text(rows, curves, refined, grid_opt, euler_opt, sens_rows,
                                    thresholds, stage, wall, reused, len(data), window,
-                                   euler_steps, euler, caveat))
+                                   euler_steps, euler, caveat, euler_map_check))
     say(f"report written to {report} ({wall:.1f} s)")
     return ReproduceResult(out=out, report=report, figures=figures, data=data, rows=rows,
                            wall_time=wall, stage_times=stage)
@@ -410,7 +428,8 @@ def _diff(a, b):
 
 
 def _report_text(rows, curves, refined, grid_opt, euler_opt, sens_rows, thresholds, stage, wall,
-                 reused, n_data, window, euler_steps, euler, caveat=None) -> str:
+                 reused, n_data, window, euler_steps, euler, caveat=None,
+                 euler_map_check=None) -> str:
     from .. import __version__
 
     n0, na = window["transient_periods"], window["periods"]
@@ -488,6 +507,15 @@ def _report_text(rows, curves, refined, grid_opt, euler_opt, sens_rows, threshol
               f"T/{n1} {caveat[n1] * 1e3:.3f} mm/s and Euler T/{n2} {caveat[n2] * 1e3:.3f} "
               "mm/s. The Euler check of Fig. 14 above is restricted to f >= 30 Hz, where the "
               "step is small; the paper's low-frequency map may carry such errors.", ""]
+    if euler_map_check is not None:
+        L += [f"Euler T/{euler_steps} against exact over the whole Fig. 14 box, on a coarse "
+              f"grid (f = {FIG14_EULER_COARSE['f']} Hz, D = {FIG14_EULER_COARSE['D']}):", "",
+              "| f band [Hz] | points | max abs(V_euler - V_exact) [mm/s] | median [mm/s] |",
+              "|---|---|---|---|"]
+        for lo, hi, mx, med, n in euler_map_check:
+            L.append(f"| [{lo:g}, {min(hi, 40.0):g}{')' if hi <= 40 else ']'} | {n} | "
+                     f"{mx * 1e3:.3f} | {med * 1e3:.4f} |")
+        L.append("")
     if sens_rows:
         L += _sensitivity_section(sens_rows, n0, na)
     L += ["## Timing", "", "| Stage | Wall time [s] |", "|---|---|"]
@@ -555,9 +583,11 @@ def _bistability_section(curves):
         ivals = _intervals(f, diff)
         text = ", ".join(f"[{a:g}, {b:g}] Hz" for a, b in ivals) if ivals else "none"
         i16 = int(np.argmin(np.abs(f - 16.0)))
+        iu = int(np.nanargmax(up))
         L.append(f"- {e['sweep'].figure} ({e['sweep'].case}): {text}; at f = {f[i16]:g} Hz, "
                  f"up {up[i16] * 1e3:.2f} mm/s, down {dn[i16] * 1e3:.2f} mm/s, from rest "
-                 f"{float(e['exact']['average_velocity'].sel(f=f[i16])) * 1e3:.2f} mm/s.")
+                 f"{float(e['exact']['average_velocity'].sel(f=f[i16])) * 1e3:.2f} mm/s; "
+                 f"fastest on the up branch {up[iu] * 1e3:.2f} mm/s at f = {f[iu]:g} Hz.")
     L.append("")
     return L
 
