@@ -52,7 +52,7 @@ EULER_STEPS = {"f": 0.5, "P_d": 0.010, "D": 0.05}
 #: four optima (the paper's and ours). [Hz]
 FIG14_EULER_F = "30:40:0.5"
 #: Coarse full Fig. 14 grid of the Euler map check (nodes of the exact map). [Hz], [-]
-FIG14_EULER_COARSE = {"f": "0.5:40:2.5", "D": "0.05:0.95:0.1"}
+FIG14_EULER_COARSE = {"f": "1:40:3", "D": "0.05:0.95:0.1"}
 #: Frequency bands [lo, hi) in which the coarse Euler map is compared. [Hz]
 FIG14_EULER_BANDS = ((0.0, 5.0), (5.0, 15.0), (15.0, 30.0), (30.0, 41.0))
 #: A Fig. 14 point where Euler at T/10^4 is far from the exact solution: at
