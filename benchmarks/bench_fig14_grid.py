@@ -5,7 +5,8 @@ to 40 Hz every 0.5 Hz, D from 0.05 to 0.95 every 0.025: 80 x 37 = 2,960 points),
 end to end through :func:`vibrocapsule.studies.sweep` (task creation,
 process pool, Dataset assembly), with the default window N_0 = N_a = 50.
 
-* exact on all cores (default 2) and on 1 core: the parallel speed-up;
+* exact on all cores (default 2) and on 1 core: the parallel speed-up (each
+  the fastest of ``--repeat`` runs, default 2);
 * Euler at T/10^4 (the paper's method). Its cost is the same for every point
   (10^6 steps per 100 periods), so by default it runs on a seeded random
   subset of the grid (``--euler-fraction``, 10 %) and the full-grid time is
@@ -79,6 +80,9 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=available_cores())
     ap.add_argument("--euler-fraction", type=float, default=0.1)
     ap.add_argument("--seed", type=int, default=14)
+    ap.add_argument("--repeat", type=int, default=2,
+                    help="time the exact full grid this many times and keep the fastest "
+                         "(other load on a shared machine only ever slows a run down)")
     args = ap.parse_args()
 
     params = get_preset("standard")
@@ -90,15 +94,22 @@ def main() -> None:
           f"{os.getloadavg()[0]:.2f} (1 min)")
     grid = {"f": F, "D": D}
 
-    t0, c0 = time.perf_counter(), _cpu()
-    ds_n = sweep(params, exc, grid, n_workers=args.workers, progress=False)
-    t_exact_n, c_exact_n = time.perf_counter() - t0, _cpu() - c0
+    runs = []
+    for _ in range(max(1, args.repeat)):
+        t0, c0 = time.perf_counter(), _cpu()
+        ds_n = sweep(params, exc, grid, n_workers=args.workers, progress=False)
+        runs.append((time.perf_counter() - t0, _cpu() - c0))
+    t_exact_n, c_exact_n = min(runs)
     n = ds_n.status.size
     print(f"exact, full grid ({n} points), {args.workers} workers: {t_exact_n:7.2f} s wall, "
-          f"{c_exact_n:.2f} s CPU ({1e3 * c_exact_n / n:.2f} ms CPU/point)")
-    t0, c0 = time.perf_counter(), _cpu()
-    ds_1 = sweep(params, exc, grid, n_workers=1, progress=False)
-    t_exact_1, c_exact_1 = time.perf_counter() - t0, _cpu() - c0
+          f"{c_exact_n:.2f} s CPU ({1e3 * c_exact_n / n:.2f} ms CPU/point), best of "
+          f"{max(1, args.repeat)}")
+    runs = []
+    for _ in range(max(1, args.repeat)):
+        t0, c0 = time.perf_counter(), _cpu()
+        ds_1 = sweep(params, exc, grid, n_workers=1, progress=False)
+        runs.append((time.perf_counter() - t0, _cpu() - c0))
+    t_exact_1, c_exact_1 = min(runs)
     print(f"exact, full grid, 1 worker : {t_exact_1:7.2f} s wall, {c_exact_1:.2f} s CPU")
     assert ds_1.identical(ds_n), "serial and parallel results differ"
     print(f"speed-up 1 -> {args.workers} cores: {t_exact_1 / t_exact_n:.2f}x "
