@@ -51,6 +51,13 @@ from ..simulation import simulate
 FITTABLE = ("k_1", "k_2", "k_3", "c", "mu", "P_d")
 #: Default search box: each parameter within [value / factor, value * factor].
 DEFAULT_BOUND_FACTOR = 4.0
+#: A multi-start path is dropped when its cost exceeds this multiple of the best,
+#: once the spans reach PRUNE_AFTER periods (shorter spans rank paths poorly).
+PRUNE_FACTOR = 10.0
+PRUNE_AFTER = 8
+#: The PWM timing is fitted once the span reaches this many periods (and always on
+#: the whole record); on shorter spans it stays at the centre of its consistent set.
+TIMING_AFTER = 8
 #: Relative singular-value threshold below which the Jacobian is rank deficient.
 RANK_TOLERANCE = 1e-6
 
@@ -368,31 +375,39 @@ def _fit_one(prob, base, names, ref, h, lo, hi, n_global, n_starts, rng_seed, ma
              first_span):
     """Global-then-local fit of one run, continued over doubling time spans.
 
-    The global Sobol stage ranks its points on the first ``first_span``
-    periods, where the cost is smoothest (parameter errors have not yet
-    accumulated into a drift of the capsule, and the stick-slip sequence is
-    still the recorded one). From the base point and the best ``n_starts - 1``
-    Sobol points, a local fit on that span is continued over doubling spans up
-    to the whole record, each fit starting from the last; the lowest final
-    cost wins. Returns the winning model (whole record), its least-squares
-    result and the number of simulations.
+    The global stage ranks the base point and a Sobol design over the parameter
+    box on the first ``first_span`` periods, where the cost is smoothest
+    (parameter errors have not yet accumulated into a drift of the capsule,
+    and the stick-slip sequence is still the recorded one). Local fits start
+    from the base point and the best ``n_starts - 1`` Sobol points and are
+    continued over doubling spans up to the whole record, each from the last.
+
+    The PWM timing coordinates stay at the centre of their consistent set on
+    spans shorter than :data:`TIMING_AFTER` periods, except on one extra path
+    from the base point that fits them from the start (either can be the one
+    that avoids a local minimum). Once spans reach :data:`PRUNE_AFTER` periods,
+    paths costing more than :data:`PRUNE_FACTOR` times the best are dropped.
+    Returns the model on the whole record, the winning least-squares result
+    (lowest final cost) and the number of simulations.
     """
     p = len(names)
     spans = _spans(prob.periods, first_span)
     model = _Model(prob.prefix(spans[0]), base, names, ref, h)
     n_lo, n_hi = model.bounds()
+    full_lo, full_hi = np.concatenate([lo, n_lo]), np.concatenate([hi, n_hi])
+    # the base point and a Sobol design over the parameter box, PWM timing at
+    # the centre of its consistent set
     mid = 0.5 * (n_lo + n_hi)
     sampler = qmc.Sobol(d=p, scramble=True, seed=rng_seed)
     design = lo + (hi - lo) * sampler.random(n_global)
-    candidates = np.vstack([np.zeros(p), design])
-    candidates = np.hstack([candidates, np.tile(mid, (candidates.shape[0], 1))])
+    candidates = np.hstack([np.vstack([np.zeros(p), design]),
+                            np.tile(mid, (n_global + 1, 1))])
     costs = np.array([0.5 * float(np.sum(model.residuals(z) ** 2)) for z in candidates])
-    order = [0, *[k for k in np.argsort(costs) if k != 0][: max(0, n_starts - 1)]]
-    full_lo, full_hi = np.concatenate([lo, n_lo]), np.concatenate([hi, n_hi])
+    order = [0, *(1 + np.argsort(costs[1:]))[: max(0, n_starts - 1)]]
     span = full_hi - full_lo
     scale = np.concatenate([np.ones(p), 0.5 * np.ones(n_lo.size)])
 
-    def local(m, z0):
+    def local(m, z0, timing):
         z0 = np.clip(z0, full_lo + 1e-6 * span, full_hi - 1e-6 * span)
         # A parameter the span does not exercise (k_2 before any forward impact)
         # leaves the exact simulation bit-for-bit unchanged: freeze it for this
@@ -401,7 +416,8 @@ def _fit_one(prob, base, names, ref, h, lo, hi, n_global, n_starts, rng_seed, ma
         free = []
         for j in range(z0.size):
             if j >= p:
-                free.append(j)
+                if timing:
+                    free.append(j)
                 continue
             probe = z0.copy()
             probe[j] += 1e-3 if probe[j] + 1e-3 <= full_hi[j] else -1e-3
@@ -424,18 +440,27 @@ def _fit_one(prob, base, names, ref, h, lo, hi, n_global, n_starts, rng_seed, ma
         return SimpleNamespace(x=x, cost=float(sol.cost), jac=jac, nfev=sol.nfev,
                                status=sol.status, message=sol.message)
 
-    n_later = 0
-    best = best_model = None
-    for k in order:
-        sol = local(model, candidates[k])
-        m = model
-        for periods in spans[1:]:
-            m = _Model(prob.prefix(periods), base, names, ref, h)
-            sol = local(m, sol.x)
-            n_later += m.n_sims
-        if best is None or sol.cost < best.cost:
-            best, best_model = sol, m
-    return best_model, best, model.n_sims + n_later
+    # paths: (start, PWM timing fitted from the first span?); the base point is
+    # followed both ways, the Sobol points with the timing held early
+    paths = [(candidates[0], True)] + [(candidates[k], False) for k in order]
+
+    def timing_on(periods, early):
+        return early or periods >= TIMING_AFTER or periods == spans[-1]
+
+    sols = [local(model, z0, timing_on(spans[0], early)) for z0, early in paths]
+    kinds = [early for _, early in paths]
+    m, n_later = model, 0
+    for done, periods in zip(spans[:-1], spans[1:], strict=True):
+        if done >= PRUNE_AFTER:
+            floor = min(sol.cost for sol in sols)
+            keep = [i for i, sol in enumerate(sols) if sol.cost <= PRUNE_FACTOR * floor]
+            sols, kinds = [sols[i] for i in keep], [kinds[i] for i in keep]
+        m = _Model(prob.prefix(periods), base, names, ref, h)
+        sols = [local(m, sol.x, timing_on(periods, early))
+                for sol, early in zip(sols, kinds, strict=True)]
+        n_later += m.n_sims
+    best = min(sols, key=lambda sol: sol.cost)
+    return m, best, model.n_sims + n_later
 
 
 def _covariance(sol, names, source):
