@@ -251,8 +251,12 @@ def _make_progress(progress, total: int, initial: int, desc: str | None):
         return None
     from tqdm import tqdm
 
+    try:  # a terminal that reports no width (some ptys) gets a fixed 80 columns
+        width = os.get_terminal_size(sys.stderr.fileno()).columns
+    except (OSError, ValueError):
+        width = 0
     return tqdm(total=total, initial=initial, desc=desc, unit="task", file=sys.stderr,
-                dynamic_ncols=True, smoothing=0.1)
+                dynamic_ncols=width > 0, ncols=None if width > 0 else 80, smoothing=0.1)
 
 
 def run_tasks(
