@@ -135,3 +135,27 @@ def test_cli_identify_writes_a_parameter_file(tmp_path, fig7b_recording, capsys)
     assert abs(params.c / TRUE.c - 1) <= 0.01
     assert main(["simulate", "--params", str(fitted), "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["status"] == "ok"
+
+
+def test_fits_friction_and_the_excitation_amplitude(fig7b_recording):
+    r = fit_stiffness_damping_least_squares(
+        [fig7b_recording], TRUE.replace(mu=TRUE.mu * 1.1), fit=("mu",))
+    _check_recovered(r.values, r.stderr, ("mu",))
+    # a wrong force-current ratio makes Eq. (2)'s P_d 10 % low; fitting P_d
+    # recovers the force the recording was made with
+    r = fit_stiffness_damping_least_squares(
+        [fig7b_recording], TRUE.replace(k_i=TRUE.k_i * 0.9), fit=("P_d",))
+    assert abs(r.values["P_d"] - FIG7B.P_d) <= 5 * r.stderr["P_d"]
+    assert abs(r.values["P_d"] / FIG7B.P_d - 1) <= 0.01
+    assert r.params.k_i == pytest.approx(TRUE.k_i * 0.9)  # P_d is per run, not a constant
+
+
+@pytest.mark.slow
+def test_five_runs_of_different_excitations():
+    recs = [record_virtual(TRUE, PWMExcitation(0.2826, f, D), duration=3.0, seed=i)
+            for i, (f, D) in enumerate([(9, 0.2), (15, 0.5), (12, 0.3), (18, 0.4), (6, 0.6)])]
+    r = fit_stiffness_damping_least_squares(recs, START, fit=NAMES)
+    for run in r.runs:
+        assert 0.8 <= run.residual <= 1.2
+    for name in NAMES:
+        assert abs(r.values[name] / getattr(TRUE, name) - 1) <= 0.005
