@@ -239,3 +239,23 @@ def test_recording_to_frame_and_dataset():
     assert list(rec.to_frame().columns) == ["displacement", "voltage"]
     ds = rec.to_dataset()
     assert ds["displacement"].attrs["units"] == "m"
+
+
+def test_detect_pwm_falls_back_to_least_squares_under_jitter():
+    # edges jittered by 1 ms rms: no (T, phase) fits every sample interval, so the
+    # least-squares line is used; its slope error is ~ jitter / sqrt(sum (n - n_mean)^2)
+    rng = np.random.default_rng(0)
+    t = np.arange(0.0, 5.0, H)
+    f, D, n = 9.0, 0.3, 46
+    rise = np.arange(n) / f + rng.normal(0, 1e-3, n)
+    fall = rise + D / f + rng.normal(0, 1e-3, n)
+    u = np.zeros_like(t)
+    for a, b in zip(rise, fall, strict=True):
+        u[(t >= a) & (t < b)] = 3.7
+    d = detect_pwm(t, u)
+    lo, hi = d.timing.period_range
+    assert lo == hi  # the fallback: a single period
+    k = np.arange(n)
+    sigma_T = math.sqrt(1e-6 + H**2 / 12) / math.sqrt(np.sum((k - k.mean()) ** 2) * 2)
+    assert abs(1 / d.frequency - 1 / f) <= 5 * sigma_T
+    assert abs(d.duty - D) <= 5 * math.sqrt(2 * (1e-6 + H**2 / 12) / n) * f
