@@ -73,8 +73,9 @@ __all__ = [
 _MAGIC = b"VCKPT001"
 _RECORD_HEADER = struct.Struct("<QI")  # payload length, CRC32 of the payload
 #: Target number of chunks per worker when ``chunk_size`` is not given: enough
-#: for load balancing and a smooth progress bar, few enough to keep overhead low.
-CHUNKS_PER_WORKER = 16
+#: for load balancing (also when other processes share the cores) and a smooth
+#: progress bar; a chunk costs ~1 ms of scheduling, small against its points.
+CHUNKS_PER_WORKER = 64
 #: Upper bound on the default chunk size (tasks per message).
 MAX_DEFAULT_CHUNK = 256
 
@@ -293,7 +294,7 @@ def run_tasks(
     progress : bool, optional
         Show a tqdm progress bar; default only when stderr is a terminal.
     chunk_size : int, optional
-        Tasks per message to a worker; default ``ceil(pending / (16 workers))``,
+        Tasks per message to a worker; default ``ceil(pending / (64 workers))``,
         at most 256.
     key : str, optional
         Identity of the study stored in the checkpoint; default
