@@ -17,6 +17,7 @@ the Fig. 14 map in :data:`FIG14`.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 __all__ = ["CLAIMS", "EXPERIMENTAL", "FIG13_BEST_RANGES", "FIG14", "SWEEPS", "PaperClaim", "Sweep"]
@@ -78,6 +79,9 @@ class PaperClaim:
         The paper's unit (mm/s, mm/J, mN, Hz).
     location : dict
         Where (``{"f": Hz, "D": -, "P_d": mN}``), when the paper says.
+    interval : (float, float), optional
+        A range the paper gives instead of a number (``value`` is then NaN);
+        the model's number is compared by whether it falls inside.
     sweep : str
         Key of the :data:`SWEEPS` entry or ``"fig14"`` it is computed from.
     statistic : str
@@ -95,6 +99,7 @@ class PaperClaim:
     sweep: str
     statistic: str
     location: dict = field(default_factory=dict)
+    interval: tuple[float, float] | None = None
 
 
 CLAIMS: tuple[PaperClaim, ...] = (
@@ -120,8 +125,8 @@ CLAIMS: tuple[PaperClaim, ...] = (
                18.0, "Hz", "fig9a", "argmax"),
     # --- Case 1 (Section 4.1)
     PaperClaim("fig6a_band", "Fig. 6(a)", "4.1", "figure",
-               "frequency of the fastest forward progression (range [14.5, 18] Hz; centre)",
-               16.25, "Hz", "fig6a", "argmax"),
+               "frequency of the fastest forward progression (within [14.5, 18] Hz)",
+               math.nan, "Hz", "fig6a", "argmax", interval=(14.5, 18.0)),
     PaperClaim("fig6b_min", "Fig. 6(b)", "4.1", "figure",
                "minimum velocity (backward), at P_d = 102.4 mN", -0.76, "mm/s", "fig6b", "min",
                {"P_d": 102.4}),

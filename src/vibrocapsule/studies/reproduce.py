@@ -419,6 +419,15 @@ def _claim_rows(curves, thresholds, grid_opt, euler_opt, euler):
     return rows
 
 
+def _inside(x, interval):
+    lo, hi = interval
+    if isinstance(x, float) and math.isnan(x):
+        return "n/a"
+    if lo <= x <= hi:
+        return "inside"
+    return f"outside by {x - hi if x > hi else x - lo:+.2f}"
+
+
 def _diff(a, b):
     if any(isinstance(x, float) and math.isnan(x) for x in (a, b)):
         return "n/a"
@@ -484,11 +493,18 @@ def _report_text(rows, curves, refined, grid_opt, euler_opt, sens_rows, threshol
     ]
     for r in rows:
         c = r["claim"]
-        paper = f"{c.value:g} {c.unit}" + (f" at {_loc_paper(c.location)}" if c.location else "")
+        if c.interval is not None:
+            paper = f"[{c.interval[0]:g}, {c.interval[1]:g}] {c.unit}"
+            d_ex, d_eu = _inside(r["exact"], c.interval), _inside(r["euler"], c.interval)
+        else:
+            paper = f"{c.value:g} {c.unit}"
+            d_ex, d_eu = _diff(r["exact"], c.value), _diff(r["euler"], c.value)
+        if c.location:
+            paper += f" at {_loc_paper(c.location)}"
         ex = _with_loc(r["exact"], r["exact_loc"])
         eu = _with_loc(r["euler"], r["euler_loc"])
-        L.append(f"| {c.quantity} | {c.figure} | {c.source} | {paper} | {ex} | "
-                 f"{_diff(r['exact'], c.value)} | {eu} | {_diff(r['euler'], c.value)} |")
+        L.append(f"| {c.quantity} | {c.figure} | {c.source} | {paper} | {ex} | {d_ex} | "
+                 f"{eu} | {d_eu} |")
     L += ["", "Where the model gives another number than the paper, the table says so: no "
           "parameter has been adjusted.", ""]
     L += _optima_section(refined, grid_opt, euler_opt)
