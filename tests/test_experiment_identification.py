@@ -159,3 +159,27 @@ def test_five_runs_of_different_excitations():
         assert 0.8 <= run.residual <= 1.2
     for name in NAMES:
         assert abs(r.values[name] / getattr(TRUE, name) - 1) <= 0.005
+
+
+def _shifted(rec, pre=0, drop=0):
+    """``rec`` with ``pre`` samples of rest (PWM off) prepended and ``drop`` removed."""
+    rng = np.random.default_rng(0)
+    t = np.arange(rec.n_samples + pre - drop) * 1e-3
+    x = np.concatenate([np.full(pre, rec.displacement[0]), rec.displacement[drop:]]) + 0.01
+    a = np.concatenate([rng.normal(0, 0.2, pre), rec.acceleration[drop:]])
+    v = np.concatenate([rng.normal(0, 5e-3, pre), rec.voltage[drop:]])
+    from vibrocapsule.experiment import Recording
+
+    return Recording(t, x, a, v, source="shifted")
+
+
+def test_recording_with_pre_roll_and_one_starting_mid_run():
+    rec = record_virtual(TRUE, FIG7B, duration=3.0, seed=4)
+    # 0.3 s of rest before the PWM starts, and an LVDT offset of 10 mm
+    r = fit_stiffness_damping_least_squares([_shifted(rec, pre=300)], START, fit=NAMES)
+    _check_recovered(r.values, r.stderr, NAMES)
+    # the recording starts 0.35 s into the run: the simulation starts from rest at
+    # the first whole period, so the first N_0 = 2 periods are left out
+    r = fit_stiffness_damping_least_squares([_shifted(rec, drop=350)], START, fit=NAMES,
+                                            transient_periods=2)
+    _check_recovered(r.values, r.stderr, NAMES)

@@ -259,3 +259,13 @@ def test_detect_pwm_falls_back_to_least_squares_under_jitter():
     sigma_T = math.sqrt(1e-6 + H**2 / 12) / math.sqrt(np.sum((k - k.mean()) ** 2) * 2)
     assert abs(1 / d.frequency - 1 / f) <= 5 * sigma_T
     assert abs(d.duty - D) <= 5 * math.sqrt(2 * (1e-6 + H**2 / 12) / n) * f
+
+
+def test_window_origin_is_the_first_pwm_edge_after_a_pre_roll():
+    t = np.arange(0.0, 3.0, H)
+    u = np.where(t >= 0.3, _steps(t, 9.0, 0.2, phase=0.3), 0.0)
+    d = detect_pwm(t, u)
+    assert abs(d.phase - 0.3) <= H  # not extrapolated back into the rest
+    # a record that starts exactly on an (unresolvable) edge keeps that period
+    d0 = detect_pwm(t, _steps(t, 9.0, 0.2))
+    assert abs(d0.phase) <= H

@@ -109,7 +109,9 @@ class PWMDetection:
         ``D``. [-]
     phase : float
         Start (rising edge) of the first whole period in the record, the time
-        origin of the window ``[N_0 T, (N_0 + N_a) T]``. [s]
+        origin of the window ``[N_0 T, (N_0 + N_a) T]``: the first detected rising
+        edge, or one period earlier when the record starts on an edge it cannot
+        resolve but shows that period's ON phase. [s]
     phase_range : tuple of float
         Phases consistent with every rising edge's sample interval (or
         ``phase +/- h/2`` when the least-squares fallback was used). [s]
@@ -317,12 +319,22 @@ def detect_pwm(time, voltage, *, source: str = "<memory>") -> PWMDetection:
     T, a_r, a_f = fit
     duty = ((a_f - a_r) / T) % 1.0
     tol = 0.5 * float(np.median(np.diff(t)))
-    k = np.floor((a_r - (t[0] - tol)) / T)
+    on = v >= u_off + SCHMITT_HIGH * delta
+    # Period 0 is the first whole period in the record: the first detected rising
+    # edge, or an earlier period start whose edge the sampling could not see (the
+    # record starts on it) provided the record shows that period's ON phase.
+    k = 0
+    while a_r - (k + 1) * T >= t[0] - tol:
+        start = a_r - (k + 1) * T
+        inside = (t >= start + 0.25 * duty * T) & (t <= start + 0.75 * duty * T)
+        probe = on[inside] if inside.any() else on[[np.argmin(np.abs(t - start - 0.5 * duty * T))]]
+        if probe.mean() <= 0.5:
+            break
+        k += 1
     shift = k * T
     phase = a_r - shift
     fall = a_f - shift
     # plateaus: samples in the outer bands whose neighbours are in the same band
-    on = v >= u_off + SCHMITT_HIGH * delta
     off = v <= u_off + SCHMITT_LOW * delta
     on_core = on.copy()
     on_core[1:] &= on[:-1]

@@ -55,8 +55,8 @@ DEFAULT_BOUND_FACTOR = 4.0
 #: once the spans reach PRUNE_AFTER periods (shorter spans rank paths poorly).
 PRUNE_FACTOR = 10.0
 PRUNE_AFTER = 8
-#: The PWM timing is fitted once the span reaches this many periods (and always on
-#: the whole record); on shorter spans it stays at the centre of its consistent set.
+#: The acceleration and the PWM timing enter the fit once the span reaches this many
+#: fitted periods (and always on the whole record); before, the displacement alone.
 TIMING_AFTER = 8
 #: Relative singular-value threshold below which the Jacobian is rank deficient.
 RANK_TOLERANCE = 1e-6
@@ -360,13 +360,14 @@ def _check_fit_names(fit: Sequence[str], base: CapsuleParameters) -> list[str]:
     return names
 
 
-def _spans(periods: int, first: int) -> list[int]:
-    """Fitting spans in periods: ``first``, doubling, then the whole record."""
+def _spans(periods: int, transient: int, first: int) -> list[int]:
+    """Fitting spans in periods from the PWM start: ``transient`` plus ``first``,
+    ``2 first``, ``4 first``, ... fitted periods, then the whole record."""
     out = []
-    span = max(1, min(first, periods))
-    while span < periods:
-        out.append(span)
-        span *= 2
+    fitted = max(1, first)
+    while transient + fitted < periods:
+        out.append(transient + fitted)
+        fitted *= 2
     out.append(periods)
     return out
 
@@ -382,18 +383,36 @@ def _fit_one(prob, base, names, ref, h, lo, hi, n_global, n_starts, rng_seed, ma
     from the base point and the best ``n_starts - 1`` Sobol points and are
     continued over doubling spans up to the whole record, each from the last.
 
-    The PWM timing coordinates stay at the centre of their consistent set on
-    spans shorter than :data:`TIMING_AFTER` periods, except on one extra path
-    from the base point that fits them from the start (either can be the one
-    that avoids a local minimum). Once spans reach :data:`PRUNE_AFTER` periods,
-    paths costing more than :data:`PRUNE_FACTOR` times the best are dropped.
+    Three schedules run from the base point: everything fitted from the first
+    span; the PWM timing held at the centre of its consistent set until
+    :data:`TIMING_AFTER` fitted periods; and the same fitting the displacement
+    alone until then (the acceleration around impacts is sensitive to a timing
+    error of a fraction of a sample, the displacement is not). Each avoids
+    local minima the others fall into. The Sobol starts use the second. Once
+    spans reach :data:`PRUNE_AFTER` fitted periods, paths costing more than
+    :data:`PRUNE_FACTOR` times the best are dropped.
     Returns the model on the whole record, the winning least-squares result
     (lowest final cost) and the number of simulations.
     """
     p = len(names)
-    spans = _spans(prob.periods, first_span)
-    model = _Model(prob.prefix(spans[0]), base, names, ref, h)
-    n_lo, n_hi = model.bounds()
+    spans = _spans(prob.periods, prob.transient, first_span)
+    models: dict[tuple[int, bool], _Model] = {}
+
+    def model_at(periods: int, full: bool) -> _Model:
+        """The model on the first ``periods``; ``full=False`` drops the acceleration."""
+        key = (periods, full or prob.a is None)
+        if key not in models:
+            sub = prob.prefix(periods)
+            if not key[1]:
+                sub = dataclasses.replace(sub, a=None, a_mask=None)
+            models[key] = _Model(sub, base, names, ref, h)
+        return models[key]
+
+    def late_full(periods: int) -> bool:
+        return periods - prob.transient >= TIMING_AFTER or periods == spans[-1]
+
+    first = model_at(spans[0], True)
+    n_lo, n_hi = first.bounds()
     full_lo, full_hi = np.concatenate([lo, n_lo]), np.concatenate([hi, n_hi])
     # the base point and a Sobol design over the parameter box, PWM timing at
     # the centre of its consistent set
@@ -402,7 +421,7 @@ def _fit_one(prob, base, names, ref, h, lo, hi, n_global, n_starts, rng_seed, ma
     design = lo + (hi - lo) * sampler.random(n_global)
     candidates = np.hstack([np.vstack([np.zeros(p), design]),
                             np.tile(mid, (n_global + 1, 1))])
-    costs = np.array([0.5 * float(np.sum(model.residuals(z) ** 2)) for z in candidates])
+    costs = np.array([0.5 * float(np.sum(first.residuals(z) ** 2)) for z in candidates])
     order = [0, *(1 + np.argsort(costs[1:]))[: max(0, n_starts - 1)]]
     span = full_hi - full_lo
     scale = np.concatenate([np.ones(p), 0.5 * np.ones(n_lo.size)])
@@ -440,27 +459,28 @@ def _fit_one(prob, base, names, ref, h, lo, hi, n_global, n_starts, rng_seed, ma
         return SimpleNamespace(x=x, cost=float(sol.cost), jac=jac, nfev=sol.nfev,
                                status=sol.status, message=sol.message)
 
-    # paths: (start, PWM timing fitted from the first span?); the base point is
-    # followed both ways, the Sobol points with the timing held early
-    paths = [(candidates[0], True)] + [(candidates[k], False) for k in order]
+    def step(periods, z0, kind):
+        """One span of one path. ``early``: everything fitted from the start;
+        ``held``: the PWM timing held at its centre until :data:`TIMING_AFTER`
+        fitted periods; ``disp``: the same, fitting the displacement alone until
+        then. Each schedule avoids local minima the others fall into."""
+        late = late_full(periods)
+        timing = kind == "early" or late
+        full = kind != "disp" or late
+        return local(model_at(periods, full), z0, timing)
 
-    def timing_on(periods, early):
-        return early or periods >= TIMING_AFTER or periods == spans[-1]
-
-    sols = [local(model, z0, timing_on(spans[0], early)) for z0, early in paths]
-    kinds = [early for _, early in paths]
-    m, n_later = model, 0
+    starts = [candidates[0]] * 3 + [candidates[k] for k in order[1:]]
+    kinds = ["early", "held", "disp"] + ["held"] * (len(order) - 1)
+    sols = [step(spans[0], z0, kind) for z0, kind in zip(starts, kinds, strict=True)]
     for done, periods in zip(spans[:-1], spans[1:], strict=True):
-        if done >= PRUNE_AFTER:
+        if done - prob.transient >= PRUNE_AFTER:
             floor = min(sol.cost for sol in sols)
             keep = [i for i, sol in enumerate(sols) if sol.cost <= PRUNE_FACTOR * floor]
             sols, kinds = [sols[i] for i in keep], [kinds[i] for i in keep]
-        m = _Model(prob.prefix(periods), base, names, ref, h)
-        sols = [local(m, sol.x, timing_on(periods, early))
-                for sol, early in zip(sols, kinds, strict=True)]
-        n_later += m.n_sims
+        sols = [step(periods, sol.x, kind) for sol, kind in zip(sols, kinds, strict=True)]
     best = min(sols, key=lambda sol: sol.cost)
-    return m, best, model.n_sims + n_later
+    final = model_at(spans[-1], True)
+    return final, best, sum(m.n_sims for m in models.values())
 
 
 def _covariance(sol, names, source):
@@ -560,7 +580,8 @@ def fit_stiffness_damping_least_squares(
     max_nfev : int, default 200
         Residual evaluations per local start.
     first_span : int, default 1
-        Periods used by the global stage and the first local fits; the span then
+        Periods after the transient used by the global stage and the first
+        local fits; the span then
         doubles up to the whole record, each fit starting from the last (one
         period from rest is where the cost surface is smoothest).
     seed : int, default 0
