@@ -47,6 +47,7 @@ def test_fixtures_are_regenerated_identically(tmp_path):
     ("single_header.lvm", {}),
     ("segments.lvm", {}),
     ("no_x_column.lvm", {}),
+    ("multi_x.lvm", {}),
     ("waveform.tdms", {}),
 ])
 def test_good_fixture_reads_to_si(name, options):

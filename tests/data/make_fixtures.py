@@ -95,6 +95,13 @@ def _lvm(out: Path) -> None:
     lines.append("LVDT\tAccelerometer\tVoltage\tComment")
     lines += _rows([DISPLACEMENT * 1e3, ACCELERATION / 9.80665, VOLTAGE * 1e3], sep="\t")
     (out / "no_x_column.lvm").write_text("\r\n".join(lines) + "\r\n")
+    # X_Columns Multi: a time column before every channel, comma separated
+    multi = [ln.replace("\t", ",") for ln in _lvm_file_header("Multi", "Comma")]
+    multi += [ln.replace("\t", ",") for ln in _lvm_segment_header(
+        ["displacement", "acceleration", "voltage"], ["m", "m/s^2", "V"], 0.0, N)]
+    multi.append("X_Value,displacement,X_Value,acceleration,X_Value,voltage,Comment")
+    multi += _rows([TIME, DISPLACEMENT, TIME, ACCELERATION, TIME, VOLTAGE], sep=",")
+    (out / "multi_x.lvm").write_text("\r\n".join(multi) + "\r\n")
     good = _lvm_file_header() + _lvm_segment_header(
         ["displacement", "acceleration", "voltage"], ["m", "m/s^2", "V"], 0.0, N)
     good.append("X_Value\tdisplacement\tacceleration\tvoltage\tComment")
