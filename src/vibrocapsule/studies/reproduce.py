@@ -350,14 +350,42 @@ def reproduce(
 
     # ------------------------------------------------------------ report
     rows = _claim_rows(curves, thresholds, grid_opt, euler_opt, euler)
+    t0 = time.perf_counter()
+    located = _at_paper_locations(curves, std, exc14, transient_periods, periods, euler_steps,
+                                  euler)
+    stage["model at the paper's locations"] = time.perf_counter() - t0
     wall = time.perf_counter() - t_start
     report = out / "report.md"
     report.write_text(_report_text(rows, curves, refined, grid_opt, euler_opt, sens_rows,
                                    thresholds, stage, wall, reused, len(data), window,
-                                   euler_steps, euler, caveat, euler_map_check))
+                                   euler_steps, euler, caveat, euler_map_check, located))
     say(f"report written to {report} ({wall:.1f} s)")
     return ReproduceResult(out=out, report=report, figures=figures, data=data, rows=rows,
                            wall_time=wall, stage_times=stage)
+
+
+def _at_paper_locations(curves, std, exc14, n0, na, euler_steps, euler):
+    """(claim, exact value, Euler value) at the location each located claim names."""
+    out = []
+    for c in CLAIMS:
+        if not c.location or c.interval is not None:
+            continue
+        if c.sweep == "fig14":
+            params, exc = std, exc14
+        else:
+            params, exc = curves[c.sweep]["params"], curves[c.sweep]["excitation"]
+        point = {k: (v * 1e-3 if k == "P_d" else v) for k, v in c.location.items()}
+        exc = exc.replace(**point)
+        values = []
+        for method in ("exact", "euler") if euler else ("exact",):
+            r = simulate(params, exc, transient_periods=n0, periods=na, method=method,
+                         steps_per_period=euler_steps, record_events=False)
+            v = r.average_velocity if c.unit == "mm/s" else r.efficiency
+            values.append(v * _UNIT_SCALE[c.unit] if r.success else math.nan)
+        if not euler:
+            values.append(math.nan)
+        out.append((c, values[0], values[1]))
+    return out
 
 
 def _caption(s) -> str:
@@ -438,7 +466,7 @@ def _diff(a, b):
 
 def _report_text(rows, curves, refined, grid_opt, euler_opt, sens_rows, thresholds, stage, wall,
                  reused, n_data, window, euler_steps, euler, caveat=None,
-                 euler_map_check=None) -> str:
+                 euler_map_check=None, located=None) -> str:
     from .. import __version__
 
     n0, na = window["transient_periods"], window["periods"]
@@ -507,6 +535,16 @@ def _report_text(rows, curves, refined, grid_opt, euler_opt, sens_rows, threshol
                  f"{eu} | {d_eu} |")
     L += ["", "Where the model gives another number than the paper, the table says so: no "
           "parameter has been adjusted.", ""]
+    if located:
+        L += ["### The model at the paper's locations", "",
+              "For claims that name where they occur, the model's value at exactly that "
+              "point (one direct run each), next to the paper's value.", "",
+              "| Claim | Figure | Where | Paper | Exact | Euler T/10^4 |",
+              "|---|---|---|---|---|---|"]
+        for c, ex, eu in located:
+            L.append(f"| {c.quantity} | {c.figure} | {_loc_paper(c.location)} | "
+                     f"{c.value:g} {c.unit} | {_fmt(ex)} | {_fmt(eu)} |")
+        L.append("")
     L += _optima_section(refined, grid_opt, euler_opt)
     L += _bistability_section(curves)
     L += _fig13_section(curves)
