@@ -194,3 +194,30 @@ def test_recording_validation():
         Recording(t, None, None, t)
     with pytest.raises(DataFileError, match="duplicate time"):
         Recording(np.array([0.0, 1.0, 1.0]), np.zeros(3), None, np.zeros(3))
+
+
+def test_tdms_group_selection(tmp_path):
+    from nptdms import ChannelObject, GroupObject, RootObject, TdmsWriter
+
+    path = tmp_path / "two.tdms"
+    wf = {"wf_start_offset": 0.0, "wf_increment": 1e-3}
+    with TdmsWriter(str(path)) as w:
+        w.write_segment([
+            RootObject(), GroupObject("Settings"),
+            ChannelObject("Settings", "gain", np.ones(3)),
+            GroupObject("Run 2"),
+            ChannelObject("Run 2", "displacement", fixtures.DISPLACEMENT, wf),
+            ChannelObject("Run 2", "voltage", fixtures.VOLTAGE, wf),
+        ])
+    rec = read_tdms(path)  # the first group with displacement and voltage
+    assert rec.metadata["group"] == "Run 2" and rec.acceleration is None
+    np.testing.assert_allclose(rec.time, fixtures.TIME, atol=1e-15)
+    with pytest.raises(DataFileError, match="no group 'Run 9'; groups are Settings, Run 2"):
+        read_tdms(path, group="Run 9")
+
+
+def test_csv_semicolon_delimiter(tmp_path):
+    text = (DATA / "canonical.csv").read_text().replace(",", ";")
+    (tmp_path / "semi.csv").write_text(text)
+    rec = read_csv(tmp_path / "semi.csv", delimiter=";")
+    np.testing.assert_allclose(rec.voltage, fixtures.VOLTAGE)
