@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from .processing import (
     PWMDetection,
+    PWMTiming,
     RunResult,
     detect_pwm,
     process_recording,
@@ -22,6 +23,7 @@ __all__ = [
     "LVDT",
     "Accelerometer",
     "PWMDetection",
+    "PWMTiming",
     "Recording",
     "RigSensors",
     "RunResult",
