@@ -388,7 +388,7 @@ def _fit_one(prob, base, names, ref, h, lo, hi, n_global, n_starts, rng_seed, ma
     :data:`TIMING_AFTER` fitted periods; and the same fitting the displacement
     alone until then (the acceleration around impacts is sensitive to a timing
     error of a fraction of a sample, the displacement is not). Each avoids
-    local minima the others fall into. The Sobol starts use the second. Once
+    local minima the others fall into. The Sobol starts use the last two. Once
     spans reach :data:`PRUNE_AFTER` fitted periods, paths costing more than
     :data:`PRUNE_FACTOR` times the best are dropped.
     Returns the model on the whole record, the winning least-squares result
@@ -469,8 +469,9 @@ def _fit_one(prob, base, names, ref, h, lo, hi, n_global, n_starts, rng_seed, ma
         full = kind != "disp" or late
         return local(model_at(periods, full), z0, timing)
 
-    starts = [candidates[0]] * 3 + [candidates[k] for k in order[1:]]
-    kinds = ["early", "held", "disp"] + ["held"] * (len(order) - 1)
+    others = [candidates[k] for k in order[1:]]
+    starts = [candidates[0]] * 3 + others + others
+    kinds = ["early", "held", "disp"] + ["held"] * len(others) + ["disp"] * len(others)
     sols = [step(spans[0], z0, kind) for z0, kind in zip(starts, kinds, strict=True)]
     for done, periods in zip(spans[:-1], spans[1:], strict=True):
         if done - prob.transient >= PRUNE_AFTER:
