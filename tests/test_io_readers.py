@@ -9,6 +9,7 @@ are the oracle for the unit conversions.
 from __future__ import annotations
 
 import importlib.util
+import json
 from pathlib import Path
 
 import numpy as np
@@ -164,7 +165,20 @@ def test_csv_comments_written_and_skipped(tmp_path):
     rec = read_csv(DATA / "canonical.csv")
     path = write_csv(rec, tmp_path / "c.csv", comments={"source": "test"})
     assert path.read_text().startswith("# source: test\n")
-    np.testing.assert_array_equal(read_csv(path).voltage, rec.voltage)
+    back = read_csv(path)
+    np.testing.assert_array_equal(back.voltage, rec.voltage)
+    assert back.metadata["source"] == "test"
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".tdms", ".lvm"])
+def test_metadata_is_stored_in_every_format(tmp_path, suffix):
+    rec = read_csv(DATA / "canonical.csv")
+    path = write_recording(rec, tmp_path / f"m{suffix}", metadata={"seed": 7, "f": 9.0})
+    back = read_recording(path)
+    if suffix == ".lvm":
+        assert json.loads(back.metadata["Description"]) == {"seed": 7, "f": 9.0}
+    else:
+        assert str(back.metadata["seed"]) == "7" and float(back.metadata["f"]) == 9.0
 
 
 def test_lvm_decimal_comma_and_separator(tmp_path):

@@ -184,7 +184,10 @@ def run_record(args: argparse.Namespace) -> int:
     duration = args.duration if args.duration is not None or args.periods else 10.0
     rec = record_virtual(params, excitation, duration=duration, periods=args.periods,
                          sensors=sensors, seed=args.seed, source=str(args.out))
-    write_recording(rec, args.out)
+    meta = {"source": "vibrocapsule virtual rig", "seed": args.seed,
+            "P_d": excitation.P_d, "f": excitation.f, "D": excitation.D,
+            "params": ",".join(f"{k}={v:.6g}" for k, v in params.to_dict().items())}
+    write_recording(rec, args.out, metadata=meta)
     print(f"wrote {rec.n_samples} samples ({rec.duration:g} s at {rec.sampling_rate:g} Hz) "
           f"to {args.out}")
     return 0

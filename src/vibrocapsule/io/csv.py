@@ -5,7 +5,8 @@ The canonical file has that header and SI values (s, m, m/s^2, V); the
 are read through a column map (canonical name -> column name) and a unit map
 (canonical name -> unit, e.g. ``mm``, ``g``, ``mV``, ``ms``). A header cell may
 also carry its unit, ``displacement [mm]`` or ``displacement (mm)``. Lines
-starting with ``#`` are comments.
+starting with ``#`` are comments; ``# key: value`` ones end up in the
+recording's ``metadata``.
 
 >>> from vibrocapsule.io.csv import read_csv  # doctest: +SKIP
 >>> rec = read_csv("run.csv", columns={"displacement": "X"},
@@ -156,8 +157,20 @@ def _parse_csv(text, src, cols, unts, delimiter, require_acceleration) -> Record
         voltage=out["voltage"],
         source=src,
         channel_map={ch: header[j] for ch, j in found.items()},
-        metadata={"format": "csv"},
+        metadata={"format": "csv", **_comments(lines)},
     )
+
+
+def _comments(lines: list[str]) -> dict[str, str]:
+    """``# key: value`` comment lines (as :func:`write_csv` writes them)."""
+    out = {}
+    for ln in lines:
+        text = ln.strip()
+        if text.startswith("#") and ":" in text:
+            key, value = text[1:].split(":", 1)
+            if key.strip():
+                out[key.strip()] = value.strip()
+    return out
 
 
 def write_csv(recording: Recording, path: str | Path, *, comments: Mapping | None = None) -> Path:

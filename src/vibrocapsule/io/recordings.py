@@ -74,18 +74,29 @@ def read_recording(
     return read_lvm(path, **common, **options)
 
 
-def write_recording(recording: Recording, path: str | Path, **options) -> Path:
-    """Write ``recording`` in the format of ``path``'s suffix (SI units)."""
+def write_recording(recording: Recording, path: str | Path, *,
+                    metadata: Mapping | None = None, **options) -> Path:
+    """Write ``recording`` in the format of ``path``'s suffix (SI units).
+
+    ``metadata`` (e.g. the virtual rig's excitation and seed) is stored as
+    ``# key: value`` comment lines in CSV, root properties in TDMS and a JSON
+    ``Description`` in LVM; other ``options`` go to the format's writer.
+    """
+    import json
+
     path = Path(path)
     suffix = _suffix(path)
+    meta = {str(k): v for k, v in (metadata or {}).items()}
     if suffix == ".csv":
         from .csv import write_csv
 
-        return write_csv(recording, path, **options)
+        return write_csv(recording, path, comments=meta or None, **options)
     if suffix == ".tdms":
         from .tdms import write_tdms
 
-        return write_tdms(recording, path, **options)
+        props = {k: v if isinstance(v, (str, int, float)) else json.dumps(v)
+                 for k, v in meta.items() if v is not None}
+        return write_tdms(recording, path, properties=props or None, **options)
     from .lvm import write_lvm
 
-    return write_lvm(recording, path, **options)
+    return write_lvm(recording, path, description=json.dumps(meta) if meta else "", **options)
