@@ -181,6 +181,34 @@ def _damping_integral(tau, c, sigma, q, a0, a1, a2, P, Q, Pv, Qv) -> float:
 
 
 @jit
+def _set_fn(fn, fn_tol, fn_kind, n, c0, c1, c2, cP, cQ, tol, kind) -> int:
+    """Store switching function ``n`` of the current mode; return ``n + 1``."""
+    fn[n, 0] = c0
+    fn[n, 1] = c1
+    fn[n, 2] = c2
+    fn[n, 3] = cP
+    fn[n, 4] = cQ
+    fn_tol[n] = tol
+    fn_kind[n] = kind
+    return n + 1
+
+
+@jit
+def _stays_valid_after(c0, c1, c2, cP, cQ, sigma, q, t, tol) -> bool:
+    """Whether ``phi(s) >= -tol`` for every ``s >= t``, from the decay envelope.
+
+    Applies to an oscillatory pure part over a constant (``c1 = c2 = 0``, ``q > 0``):
+    ``|e^{-sigma s}(P C + Q S)| <= e^{-sigma s} sqrt(P^2 + Q^2/q)``, non-increasing.
+    A mode resting near equilibrium (the shaft pressed on a constraint, the capsule
+    stuck) is thus not scanned oscillation by oscillation up to the next PWM edge.
+    """
+    if c1 != 0.0 or c2 != 0.0 or q <= 0.0 or sigma <= 0.0:
+        return False
+    envelope = math.sqrt(cP * cP + cQ * cQ / q) * math.exp(-sigma * t)
+    return c0 - envelope > 0.0 and c0 - envelope >= -tol
+
+
+@jit
 def _edge_time(e, T, D):
     """Time of PWM edge number ``e``: even edges switch on at ``(e/2) T``, odd off."""
     n = e // 2
@@ -255,6 +283,10 @@ def run_exact(
     log_cap = ev_time.shape[0]
     out = np.empty(_MAX_ROOTS)
     work = np.empty(_MAX_ROOTS)
+    fn = np.empty((4, 5))
+    fn_tol = np.empty(4)
+    fn_kind = np.empty(4, dtype=np.int64)
+    fn_done = np.zeros(4, dtype=np.bool_)
 
     xm0, xc, vm0, vc = state0[0], state0[1], state0[2], state0[3]
     x = xm0 - xc
@@ -305,11 +337,48 @@ def run_exact(
         Pv, Qv = pure_derivative(P, Q, sigma, q)
         # velocity poly part: (a1, 2 a2, 0); V_r(t) = a1 + 2 a2 t + e^{-st}(Pv C + Qv S)
         p0 = M_m * v + M * vc  # total momentum
+        # ---- switching functions of this mode: phi = c0 + c1 t + c2 t^2 + pure(cP, cQ) >= 0
+        nf = 0
+        if zone == 0:
+            # forward: G_2 - X_r >= 0; backward: X_r + G_3 >= 0
+            nf = _set_fn(fn, fn_tol, fn_kind, nf, G_2 - a0, -a1, -a2, -P, -Q,
+                         1e-12 * (abs(G_2) + abs(a0) + abs(P) + abs(Q) * h), EV_FORWARD_ENTER)
+            nf = _set_fn(fn, fn_tol, fn_kind, nf, a0 + G_3, a1, a2, P, Q,
+                         1e-12 * (abs(G_3) + abs(a0) + abs(P) + abs(Q) * h), EV_BACKWARD_ENTER)
+        elif zone == 1:
+            nf = _set_fn(fn, fn_tol, fn_kind, nf, a0 - G_2, a1, a2, P, Q,
+                         1e-12 * (abs(G_2) + abs(a0) + abs(P) + abs(Q) * h), EV_FORWARD_EXIT)
+        else:
+            nf = _set_fn(fn, fn_tol, fn_kind, nf, -G_3 - a0, -a1, -a2, -P, -Q,
+                         1e-12 * (abs(G_3) + abs(a0) + abs(P) + abs(Q) * h), EV_BACKWARD_EXIT)
+        if slip == 0:
+            # F_i = F0 - K X_r - c V_r; valid while -P_f <= F_i <= P_f
+            f0 = F0 - K * a0 - c * a1
+            f1 = -K * a1 - 2.0 * c * a2
+            f2 = -K * a2
+            fP = -K * P - c * Pv
+            fQ = -K * Q - c * Qv
+            tol = 1e-12 * (P_f + abs(F0) + abs(K * a0) + abs(fP) + abs(fQ) * h)
+            # P_f - F_i >= 0: F_i reaching +P_f pushes the capsule backward
+            nf = _set_fn(fn, fn_tol, fn_kind, nf, P_f - f0, -f1, -f2, -fP, -fQ, tol,
+                         EV_SLIP_BACKWARD)
+            nf = _set_fn(fn, fn_tol, fn_kind, nf, P_f + f0, f1, f2, fP, fQ, tol,
+                         EV_SLIP_FORWARD)
+        elif not frictionless:
+            # s V_c = s (p0 - s P_f t - M_m V_r) / M >= 0
+            s = float(slip)
+            tol = 1e-12 * (abs(p0) / M + abs(M_m * a1) / M + P_f * h / M
+                           + abs(M_m * Pv) / M + abs(M_m * Qv) / M * h)
+            nf = _set_fn(fn, fn_tol, fn_kind, nf, s * (p0 - M_m * a1) / M,
+                         (-P_f - s * M_m * 2.0 * a2) / M, 0.0, -s * M_m * Pv / M,
+                         -s * M_m * Qv / M, tol, EV_STICK)
         # ---- event search, chunked so that each chunk holds few oscillations
         if q > 0.0:
             chunk = math.pi / math.sqrt(q)
         else:
             chunk = h + 1.0
+        for j in range(nf):
+            fn_done[j] = False
         tau_event = h
         kind = _EDGE
         lo = 0.0
@@ -318,65 +387,25 @@ def run_exact(
             at_start = lo == 0.0
             best = -1.0
             best_kind = _NO_EVENT
-            # contact switching functions: phi = k0 + kx X_r
-            if zone == 0:
-                # forward: G_2 - X_r >= 0
-                tol = 1e-12 * (abs(G_2) + abs(a0) + abs(P) + abs(Q) * h)
-                r = first_crossing(G_2 - a0, -a1, -a2, -P, -Q, sigma, q, lo, hi, at_start,
-                                   tol, out, work)
+            n_active = 0
+            for j in range(nf):
+                if fn_done[j]:
+                    continue
+                if _stays_valid_after(fn[j, 0], fn[j, 1], fn[j, 2], fn[j, 3], fn[j, 4], sigma,
+                                      q, lo, fn_tol[j]):
+                    fn_done[j] = True  # decayed: provably no crossing before the edge
+                    continue
+                n_active += 1
+                top = hi if best < 0.0 else best
+                r = first_crossing(fn[j, 0], fn[j, 1], fn[j, 2], fn[j, 3], fn[j, 4], sigma, q,
+                                   lo, top, at_start, fn_tol[j], out, work)
                 if r >= 0.0 and (best < 0.0 or r < best):
-                    best, best_kind = r, EV_FORWARD_ENTER
-                # backward: X_r + G_3 >= 0
-                tol = 1e-12 * (abs(G_3) + abs(a0) + abs(P) + abs(Q) * h)
-                r = first_crossing(a0 + G_3, a1, a2, P, Q, sigma, q, lo, hi, at_start,
-                                   tol, out, work)
-                if r >= 0.0 and (best < 0.0 or r < best):
-                    best, best_kind = r, EV_BACKWARD_ENTER
-            elif zone == 1:
-                tol = 1e-12 * (abs(G_2) + abs(a0) + abs(P) + abs(Q) * h)
-                r = first_crossing(a0 - G_2, a1, a2, P, Q, sigma, q, lo, hi, at_start,
-                                   tol, out, work)
-                if r >= 0.0 and (best < 0.0 or r < best):
-                    best, best_kind = r, EV_FORWARD_EXIT
-            else:
-                tol = 1e-12 * (abs(G_3) + abs(a0) + abs(P) + abs(Q) * h)
-                r = first_crossing(-G_3 - a0, -a1, -a2, -P, -Q, sigma, q, lo, hi, at_start,
-                                   tol, out, work)
-                if r >= 0.0 and (best < 0.0 or r < best):
-                    best, best_kind = r, EV_BACKWARD_EXIT
-            if slip == 0:
-                # F_i = F0 - K X_r - c V_r; valid while -P_f <= F_i <= P_f
-                f0 = F0 - K * a0 - c * a1
-                f1 = -K * a1 - 2.0 * c * a2
-                f2 = -K * a2
-                fP = -K * P - c * Pv
-                fQ = -K * Q - c * Qv
-                tol = 1e-12 * (P_f + abs(F0) + abs(K * a0) + abs(fP) + abs(fQ) * h)
-                # P_f - F_i >= 0: F_i reaching +P_f pushes the capsule backward
-                r = first_crossing(P_f - f0, -f1, -f2, -fP, -fQ, sigma, q, lo, hi, at_start,
-                                   tol, out, work)
-                if r >= 0.0 and (best < 0.0 or r < best):
-                    best, best_kind = r, EV_SLIP_BACKWARD
-                r = first_crossing(P_f + f0, f1, f2, fP, fQ, sigma, q, lo, hi, at_start,
-                                   tol, out, work)
-                if r >= 0.0 and (best < 0.0 or r < best):
-                    best, best_kind = r, EV_SLIP_FORWARD
-            elif not frictionless:
-                # s V_c = s (p0 - s P_f t - M_m V_r) / M >= 0
-                s = float(slip)
-                g0 = s * (p0 - M_m * a1) / M
-                g1 = (-P_f - s * M_m * 2.0 * a2) / M
-                gP = -s * M_m * Pv / M
-                gQ = -s * M_m * Qv / M
-                tol = 1e-12 * (abs(p0) / M + abs(M_m * a1) / M + P_f * h / M + abs(gP)
-                               + abs(gQ) * h)
-                r = first_crossing(g0, g1, 0.0, gP, gQ, sigma, q, lo, hi, at_start,
-                                   tol, out, work)
-                if r >= 0.0 and (best < 0.0 or r < best):
-                    best, best_kind = r, EV_STICK
+                    best, best_kind = r, fn_kind[j]
             if best >= 0.0:
                 tau_event = best
                 kind = best_kind
+                break
+            if n_active == 0:
                 break
             lo = hi
         if kind != _EDGE and tau_event >= h:
