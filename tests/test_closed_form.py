@@ -103,3 +103,26 @@ def test_start_on_surface_moving_outward_is_immediate():
     out, work = np.empty(_MAX_ROOTS), np.empty(_MAX_ROOTS)
     r = first_crossing(0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 1.0, 0.0, 1.0, True, 1e-12, out, work)
     assert r == 0.0
+
+
+@pytest.mark.parametrize(("sigma", "q", "tau"), [(17.0, 2.6e3, 0.05), (78.0, 8.8e6, 0.3),
+                                                 (40.0, -900.0, 0.2), (5.0, 0.1, 1.0),
+                                                 (60.0, 1e-4, 2.0)])
+def test_damping_integral_closed_form_matches_quadrature(sigma, q, tau):
+    """c int V_r^2 dt in closed form vs composite Gauss-Legendre (and vs scipy.quad)."""
+    from scipy.integrate import quad
+
+    from vibrocapsule.core.closed_form import pure_derivative
+    from vibrocapsule.core.exact import _damping_integral, _damping_integral_quadrature
+
+    P, Q = 1.3e-3, -0.4
+    Pv, Qv = pure_derivative(P, Q, sigma, q)
+    closed = _damping_integral(tau, 0.5, sigma, q, 2e-3, 0.0, 0.0, P, Q, Pv, Qv)
+    gl = _damping_integral_quadrature(tau, 0.5, sigma, q, 2e-3, 0.0, 0.0, P, Q, Pv, Qv)
+
+    def v2(t):
+        return evaluate(t, 0.0, 0.0, 0.0, Pv, Qv, sigma, q) ** 2
+
+    ref, _ = quad(v2, 0.0, tau, limit=2000, epsabs=0.0, epsrel=1e-13)
+    assert closed == pytest.approx(gl, rel=1e-11)
+    assert closed == pytest.approx(0.5 * ref, rel=1e-9)

@@ -158,10 +158,8 @@ def _relative_state(t, sigma, q, a0, a1, a2, P, Q, Pv, Qv):
 
 
 @jit
-def _damping_integral(tau, c, sigma, q, a0, a1, a2, P, Q, Pv, Qv) -> float:
+def _damping_integral_quadrature(tau, c, sigma, q, a0, a1, a2, P, Q, Pv, Qv) -> float:
     """``c * int_0^tau V_r^2 dt`` by composite 8-point Gauss-Legendre."""
-    if tau <= 0.0 or c == 0.0:
-        return 0.0
     n = 1.0
     if q > 0.0:
         n += tau * math.sqrt(q) / (0.25 * math.pi)
@@ -178,6 +176,61 @@ def _damping_integral(tau, c, sigma, q, a0, a1, a2, P, Q, Pv, Qv) -> float:
             _, v = _relative_state(tt, sigma, q, a0, a1, a2, P, Q, Pv, Qv)
             total += GL_WEIGHTS[k] * v * v
     return c * total * 0.5 * h
+
+
+@jit
+def _exp_integral(k, tau) -> float:
+    """``int_0^tau e^{-k t} dt`` for ``k >= 0``, without cancellation for small ``k tau``."""
+    if k == 0.0:
+        return tau
+    return -math.expm1(-k * tau) / k
+
+
+@jit
+def _damping_integral(tau, c, sigma, q, a0, a1, a2, P, Q, Pv, Qv) -> float:
+    """``c * int_0^tau V_r^2 dt`` in closed form.
+
+    With ``c > 0`` the velocity is ``V_r = beta + e^{-sigma t}(Pv C + Qv S)`` (``beta = a1``;
+    ``a2 != 0`` only when ``c = 0``). Its square integrates in closed form:
+    ``beta^2 tau + 2 beta int E + int E^2``, with ``int E`` from the inverse of the
+    derivative map and ``int E^2`` from the double-angle (or exponential) expansion.
+    Near critical damping (``sqrt|q| tau < 0.5``) and for ``w2 = 0`` the expansion
+    cancels badly, and Gauss-Legendre quadrature is used instead.
+    """
+    if tau <= 0.0 or c == 0.0:
+        return 0.0
+    w2 = q + sigma * sigma
+    rq = math.sqrt(abs(q))
+    if w2 == 0.0 or a2 != 0.0 or rq * tau < 0.5 or sigma <= 0.0:
+        return _damping_integral_quadrature(tau, c, sigma, q, a0, a1, a2, P, Q, Pv, Qv)
+    beta = a1
+    # int_0^tau E: antiderivative e^{-st}(P' C + Q' S) with P' = -(Qv + s Pv)/w2, Q' = Pv + s P'
+    Pi = -(Qv + sigma * Pv) / w2
+    Qi = Pv + sigma * Pi
+    eC, eS = damped_basis(tau, sigma, q)
+    int_E = Pi * eC + Qi * eS - Pi
+    alpha = 2.0 * sigma
+    if q > 0.0:
+        w = rq
+        A = Pv
+        B = Qv / w
+        i0 = _exp_integral(alpha, tau)
+        bb = 2.0 * w
+        den = alpha * alpha + bb * bb
+        ea = math.exp(-alpha * tau)
+        cb = math.cos(bb * tau)
+        sb = math.sin(bb * tau)
+        ic = (ea * (-alpha * cb + bb * sb) + alpha) / den
+        is_ = (ea * (-alpha * sb - bb * cb) + bb) / den
+        int_E2 = 0.5 * (A * A + B * B) * i0 + 0.5 * (A * A - B * B) * ic + A * B * is_
+    else:
+        lam = rq
+        A = 0.5 * (Pv + Qv / lam)
+        B = 0.5 * (Pv - Qv / lam)
+        int_E2 = (A * A * _exp_integral(2.0 * (sigma - lam), tau)
+                  + 2.0 * A * B * _exp_integral(alpha, tau)
+                  + B * B * _exp_integral(2.0 * (sigma + lam), tau))
+    return c * (beta * beta * tau + 2.0 * beta * int_E + int_E2)
 
 
 @jit
