@@ -179,6 +179,37 @@ def _as_state(initial_state) -> np.ndarray:
     return state
 
 
+def check_run_inputs(params, excitation, method, transient_periods, periods, initial_state,
+                     steps_per_period=DEFAULT_EULER_STEPS) -> tuple[int, int, np.ndarray]:
+    """Validate the inputs shared by :func:`simulate` and the studies built on it.
+
+    Returns
+    -------
+    n0, na : int
+        ``N_0`` and ``N_a``.
+    state0 : ndarray, shape (4,)
+        The initial state (zeros when ``initial_state`` is None).
+
+    Raises
+    ------
+    ParameterError
+        Naming the offending argument, its value and what is valid.
+    """
+    if not isinstance(params, CapsuleParameters):
+        raise ParameterError(f"`params` must be a CapsuleParameters; got {type(params).__name__}")
+    if not isinstance(excitation, PWMExcitation):
+        raise ParameterError(
+            f"`excitation` must be a PWMExcitation; got {type(excitation).__name__}"
+        )
+    if method not in METHODS:
+        raise ParameterError(f"unknown method {method!r}; valid methods are {', '.join(METHODS)}")
+    n0 = _check_count("transient_periods", transient_periods, 0)
+    na = _check_count("periods", periods, 1)
+    if method == "euler":
+        _check_count("steps_per_period", steps_per_period, 2)
+    return n0, na, _as_state(initial_state)
+
+
 def _run_exact_method(p, exc, state0, n0, na, t_out, *, params, record_events=True,
                       max_log=None, **_):
     n_total = n0 + na
@@ -297,17 +328,8 @@ def simulate(
     >>> r.success
     True
     """
-    if not isinstance(params, CapsuleParameters):
-        raise ParameterError(f"`params` must be a CapsuleParameters; got {type(params).__name__}")
-    if not isinstance(excitation, PWMExcitation):
-        raise ParameterError(
-            f"`excitation` must be a PWMExcitation; got {type(excitation).__name__}"
-        )
-    if method not in METHODS:
-        raise ParameterError(f"unknown method {method!r}; valid methods are {', '.join(METHODS)}")
-    n0 = _check_count("transient_periods", transient_periods, 0)
-    na = _check_count("periods", periods, 1)
-    state0 = _as_state(initial_state)
+    n0, na, state0 = check_run_inputs(params, excitation, method, transient_periods, periods,
+                                      initial_state, steps_per_period)
     t_end = (n0 + na) * excitation.period
     if t_eval is None:
         t_out = np.empty(0)

@@ -40,7 +40,7 @@ from ..simulation import (
     DEFAULT_EULER_STEPS,
     DEFAULT_PERIODS,
     DEFAULT_TRANSIENT_PERIODS,
-    METHODS,
+    check_run_inputs,
     simulate,
 )
 from .executor import CheckpointMismatchError, run_tasks
@@ -132,30 +132,11 @@ def _run_line(task) -> tuple[list, list]:
 
 # --------------------------------------------------------------------------- definition
 def _check_inputs(params, excitation, method, initial, n0, na, steps, initial_state):
-    if not isinstance(params, CapsuleParameters):
-        raise ParameterError(f"`params` must be a CapsuleParameters; got {type(params).__name__}")
-    if not isinstance(excitation, PWMExcitation):
-        raise ParameterError(
-            f"`excitation` must be a PWMExcitation; got {type(excitation).__name__}"
-        )
-    if method not in METHODS:
-        raise ParameterError(f"unknown method {method!r}; valid methods are {', '.join(METHODS)}")
     if initial not in INITIAL_MODES:
         raise ParameterError(
             f"unknown initial mode {initial!r}; valid modes are {', '.join(INITIAL_MODES)}"
         )
-    for name, value, minimum in (("transient_periods", n0, 0), ("periods", na, 1),
-                                 ("steps_per_period", steps, 2)):
-        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-            raise ParameterError(f"`{name}` must be an integer >= {minimum}; got {value!r}")
-    if initial_state is None:
-        return (0.0, 0.0, 0.0, 0.0)
-    state = np.asarray(initial_state, dtype=float).reshape(-1)
-    if state.shape != (4,) or not np.all(np.isfinite(state)):
-        raise ParameterError(
-            "`initial_state` must be four finite numbers (X_m, X_c, V_m, V_c); "
-            f"got {initial_state!r}"
-        )
+    _, _, state = check_run_inputs(params, excitation, method, n0, na, initial_state, steps)
     return tuple(float(x) for x in state)
 
 
