@@ -57,8 +57,10 @@ def _client(args):
         return
     try:
         from distributed import Client
-    except ImportError:  # pragma: no cover - dask is a declared dependency
-        raise ParameterError("--scheduler needs the 'distributed' package") from None
+    except ImportError:  # pragma: no cover - the test extras install it
+        raise ParameterError(
+            "--scheduler needs Dask: pip install 'vibrocapsule[dask]'"
+        ) from None
     try:
         client = Client(args.scheduler, timeout="10s")
     except (OSError, TimeoutError, ValueError) as exc:
