@@ -22,6 +22,9 @@ test: $(PY)
 bench: $(PY)
 	$(PY) -m pip install -e ".[test]"
 	$(PY) benchmarks/bench_solvers.py
+	$(PY) benchmarks/bench_fig14_grid.py
+	$(PY) benchmarks/bench_dynamics.py
+	$(PY) benchmarks/bench_identify.py
 
 clean:
 	rm -rf $(VENV) build src/*.egg-info .pytest_cache
