@@ -89,7 +89,7 @@ def test_touching_zero_is_not_a_crossing():
     out, work = np.empty(_MAX_ROOTS), np.empty(_MAX_ROOTS)
     # phi = 1 + cos t touches 0 at pi without going below
     r = first_crossing(1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 4.0, False, 0.0, out, work)
-    assert r == -1.0 or evaluate(r, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0) <= 0.0
+    assert r == -1.0
 
 
 def test_start_on_surface_moving_inward_is_not_an_event():
