@@ -86,3 +86,23 @@ def test_short_excursion_between_contacts_is_not_skipped():
     assert [k for _, k, _ in events] == list(ex.events.kind)
     assert np.allclose([t for t, _, _ in events], ex.events.time, rtol=0, atol=1e-10)
     assert normalised_error(y[:2], ex.final_state[:2], 1e-13, 1e-10) <= 1.0
+
+
+@pytest.mark.parametrize(("name", "f", "P_d", "D"), CROSS_POINTS[::4])
+def test_dense_output_agrees_with_scipy_including_pwm_edges(name, f, P_d, D):
+    p = get_preset(name)
+    exc = PWMExcitation(P_d=P_d, f=f, D=D)
+    T = exc.period
+    edges = np.sort(np.r_[np.arange(4) * T, (np.arange(3) + D) * T])
+    t = np.unique(np.r_[np.linspace(0.0, 3 * T, 301), edges])
+    ex = simulate(p, exc, transient_periods=0, periods=3, t_eval=t)
+    sp = simulate(p, exc, transient_periods=0, periods=3, t_eval=t, method="scipy")
+    # Eq. (5) is on for t in [N T, N T + D T], edges included
+    assert np.array_equal(ex.dense["F_e"], exc.force(t))
+    assert np.array_equal(sp.dense["F_e"], exc.force(t))
+    for key in ("X_m", "X_c"):
+        assert normalised_error(ex.dense[key], sp.dense[key], 1e-12, 1e-8) <= 1.0, key
+    for key in ("V_m", "V_c"):
+        assert normalised_error(ex.dense[key], sp.dense[key], 1e-10, 1e-8) <= 1.0, key
+    scale = np.max(np.abs(sp.dense["A_m"]))
+    assert np.max(np.abs(ex.dense["A_m"] - sp.dense["A_m"])) <= 1e-7 * scale

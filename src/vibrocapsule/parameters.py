@@ -319,9 +319,18 @@ class PWMExcitation:
         return cls(P_d=P_d * 1e-3, f=f, D=D)
 
     def force(self, t: np.ndarray | float) -> np.ndarray | float:
-        """Evaluate Eq. (5) at times ``t``. [N]"""
-        phase = np.mod(np.asarray(t, dtype=float) * self.f, 1.0)
-        out = np.where(phase <= self.D, self.P_d, 0.0)
+        """Evaluate Eq. (5) at times ``t``. [N]
+
+        The edges are the times ``n T`` and ``(n + D) T`` computed as the solvers
+        compute them, so a time given as ``(n + D) * period`` is on the edge
+        (and on), whatever the rounding of ``t f``.
+        """
+        t = np.asarray(t, dtype=float)
+        T = self.period
+        n = np.floor(t * self.f)
+        n = np.where(t < n * T, n - 1, n)
+        n = np.where(t >= (n + 1) * T, n + 1, n)
+        out = np.where(t <= (n + self.D) * T, self.P_d, 0.0)
         return float(out) if np.ndim(out) == 0 else out
 
     def replace(self, **changes: float) -> PWMExcitation:

@@ -152,7 +152,9 @@ def run_scipy(p, P_d, f, D, state0, n_transient, n_window, t_out, *, rtol=1e-12,
             else:
                 y_new = sol.y_events[hit][0]
                 t_new = t_hit
-            while i_out < len(t_out) and t_out[i_out] <= t_new:
+            rising = hit is None and edge % 2 == 0  # outputs at a rising edge: next phase
+            while i_out < len(t_out) and (t_out[i_out] < t_new
+                                          or (t_out[i_out] == t_new and not rising)):
                 yy = sol.sol(max(t_out[i_out], state_t))
                 xr, vr = yy[0] - yy[1], yy[2] - yy[3]
                 Fi = interaction_force_in_zone(mode_zone, xr, vr, F_e, p)
@@ -235,6 +237,14 @@ def run_scipy(p, P_d, f, D, state0, n_transient, n_window, t_out, *, rtol=1e-12,
         if zero_run > _MAX_ZERO_STEPS:
             status = codes.STATUS_ZENO
             break
+    if status == codes.STATUS_OK and i_out < len(t_out):
+        # outputs exactly at the end time, a rising edge: F_e = P_d from there on
+        x, v = y[0] - y[1], y[2] - y[3]
+        Fi = interaction_force_in_zone(zone, x, v, P_d, p)
+        dense[i_out:, :4] = y
+        dense[i_out:, 4] = Fi / M_m
+        dense[i_out:, 5] = 0.0 if slip == 0 else (-Fi - slip * P_f) / M_c
+        dense[i_out:, 6] = P_d
     summary[codes.S_T_END] = state_t
     summary[codes.S_XC_WINDOW_END] = y[1]
     summary[codes.S_ENERGY_END] = energy(y)

@@ -468,7 +468,11 @@ def run_exact(
 
         # ---- dense output on (t, t + tau]
         t_next = t_edge if kind == _EDGE else t + tau
-        while i_out < t_out.shape[0] and t_out[i_out] <= t_next:
+        # Eq. (5) is on for t in [N T, N T + D T], closed: an output exactly at a rising
+        # edge belongs to the on phase that starts there (the next segment)
+        rising = kind == _EDGE and next_edge % 2 == 0
+        while i_out < t_out.shape[0] and (t_out[i_out] < t_next
+                                          or (t_out[i_out] == t_next and not rising)):
             tt = t_out[i_out] - t
             if tt < 0.0:
                 tt = 0.0
@@ -611,6 +615,18 @@ def run_exact(
             status = STATUS_ZENO
             break
 
+    # outputs exactly at the end time (a rising edge): the state there, with F_e = P_d
+    if status == STATUS_OK:
+        F_i = interaction_force_in_zone(zone, x, v, F_e, p)
+        while i_out < t_out.shape[0]:
+            dense[i_out, 0] = x + xc
+            dense[i_out, 1] = xc
+            dense[i_out, 2] = v + vc
+            dense[i_out, 3] = vc
+            dense[i_out, 4] = F_i / M_m
+            dense[i_out, 5] = 0.0 if slip == 0 else (-F_i - slip * P_f) / M_c
+            dense[i_out, 6] = F_e
+            i_out += 1
     summary[S_T_END] = t
     summary[S_XC_WINDOW_END] = xc
     summary[S_ENERGY_END] = kinetic_energy(vc + v, vc, p) + spring_energy(x, p)

@@ -1,4 +1,8 @@
-"""The force law of the capsule model, Eqs. (5)-(7): the single source of truth.
+"""The force law of the capsule model, Eqs. (6)-(7): the single source of truth.
+
+The PWM force of Eq. (5) enters the kernels through its edge times ``n T`` and
+``(n + D) T`` (see :meth:`vibrocapsule.parameters.PWMExcitation.force` for its
+pointwise value).
 
 The exact and Euler kernels and the scipy reference method all call these
 functions, so a new force law (Hertzian contact, Stribeck friction) is added
@@ -7,23 +11,8 @@ here once.
 
 from __future__ import annotations
 
-import math
-
 from ._jit import jit
 from .codes import I_C, I_G, I_G1, I_G2, I_G3, I_K1, I_K2, I_K3, I_MC, I_MM, I_MU
-
-
-@jit
-def pwm_is_on(t: float, f: float, D: float) -> bool:
-    """Whether ``F_e = P_d`` at time ``t`` (Eq. (5): on for ``t in [N T, N T + D T]``)."""
-    phase = t * f - math.floor(t * f)
-    return phase <= D
-
-
-@jit
-def excitation_force(t: float, P_d: float, f: float, D: float) -> float:
-    """``F_e(t)`` of Eq. (5). [N]"""
-    return P_d if pwm_is_on(t, f, D) else 0.0
 
 
 @jit

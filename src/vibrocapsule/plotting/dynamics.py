@@ -146,7 +146,7 @@ def plot_run(result, path=None, *, panels=None, periods_shown: int = 5,
         default :data:`~vibrocapsule.plotting.time_history.DEFAULT_PANELS` (Fig. 7).
     """
     from ..errors import ParameterError
-    from .time_history import DEFAULT_PANELS, PANELS, plot_time_history, time_history_samples
+    from .time_history import DEFAULT_PANELS, PANELS, draw_panels, plot_time_history
 
     panels = list(DEFAULT_PANELS if panels is None else panels)
     unknown = [p for p in panels if p not in PANELS and p != "phase"]
@@ -163,29 +163,11 @@ def plot_run(result, path=None, *, panels=None, periods_shown: int = 5,
         return plot_phase_portrait(result, path, periods_shown=periods_shown,
                                    samples_per_period=samples_per_period)
     plt = _pyplot(path)
-    t, dense = time_history_samples(result, samples_per_period)
-    T = result.excitation.period
-    keep = t >= t[-1] - periods_shown * T - 1e-12
-    t_plot = t[keep] - t[keep][0]
     n = len(series)
     fig = plt.figure(figsize=(11, max(2.2 * n, 4)))
     grid = fig.add_gridspec(n, 2, width_ratios=(1.6, 1))
     axes = [fig.add_subplot(grid[i, 0]) for i in range(n)]
-    for ax, name in zip(axes, series, strict=True):
-        label, key, scale = PANELS[name]
-        if key is None:
-            y = dense["X_m"][keep] - dense["X_c"][keep]
-        elif key == "X_c":
-            y = dense["X_c"][keep] - dense["X_c"][keep][0]
-        else:
-            y = dense[key][keep]
-        ax.plot(t_plot, y * scale, color="tab:red", lw=1.0)
-        ax.set_ylabel(label, fontsize=8)
-        ax.grid(alpha=0.3)
-        if name == "relative":
-            for level in (result.params.G_2, -result.params.G_3):
-                ax.axhline(level * 1e3, color="tab:blue", lw=0.8, ls="--")
-    axes[-1].set_xlabel("time [s]")
+    draw_panels(axes, result, series, periods_shown, samples_per_period)
     _phase_of_result(fig.add_subplot(grid[:, 1]), result, periods_shown, samples_per_period)
     fig.tight_layout()
     return _save(fig, path, plt)

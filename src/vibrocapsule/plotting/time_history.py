@@ -32,6 +32,33 @@ def time_history_samples(result, samples_per_period: int = 400):
     return again.t, again.dense
 
 
+def draw_panels(axes, result, panels, periods_shown=5, samples_per_period=400) -> None:
+    """Draw the time-history ``panels`` of the last ``periods_shown`` periods on ``axes``.
+
+    Shared by :func:`plot_time_history` and the figures of :mod:`.dynamics`. Values are in
+    the paper's units (mN, mm); the capsule displacement starts at zero.
+    """
+    t, dense = time_history_samples(result, samples_per_period)
+    T = result.excitation.period
+    keep = t >= t[-1] - periods_shown * T - 1e-12
+    t_plot = t[keep] - t[keep][0]
+    for ax, name in zip(axes, panels, strict=True):
+        label, key, scale = PANELS[name]
+        if key is None:
+            y = dense["X_m"][keep] - dense["X_c"][keep]
+        elif key == "X_c":
+            y = dense["X_c"][keep] - dense["X_c"][keep][0]
+        else:
+            y = dense[key][keep]
+        ax.plot(t_plot, y * scale, color="tab:red", lw=1.0)
+        ax.set_ylabel(label, fontsize=8)
+        ax.grid(alpha=0.3)
+        if name == "relative":
+            for level in (result.params.G_2, -result.params.G_3):
+                ax.axhline(level * 1e3, color="tab:blue", lw=0.8, ls="--")
+    axes[-1].set_xlabel("time [s]")
+
+
 def plot_time_history(result, path=None, *, panels=DEFAULT_PANELS, periods_shown=5,
                       samples_per_period=400):
     """Excitation, inner-mass acceleration and capsule displacement against time.
@@ -59,29 +86,9 @@ def plot_time_history(result, path=None, *, panels=DEFAULT_PANELS, periods_shown
         raise ParameterError(
             f"unknown panel(s) {', '.join(unknown)}; valid panels are {', '.join(PANELS)}"
         )
-    t, dense = time_history_samples(result, samples_per_period)
-    T = result.excitation.period
-    t_stop = t[-1]
-    keep = t >= t_stop - periods_shown * T - 1e-12
-    t_plot = t[keep] - t[keep][0]
     fig, axes = plt.subplots(len(panels), 1, sharex=True, figsize=(7, 2.2 * len(panels)))
     axes = np.atleast_1d(axes)
-    for ax, name in zip(axes, panels, strict=True):
-        label, key, scale = PANELS[name]
-        if key is None:
-            y = dense["X_m"][keep] - dense["X_c"][keep]
-        elif key == "X_c":
-            y = dense["X_c"][keep] - dense["X_c"][keep][0]
-        else:
-            y = dense[key][keep]
-        ax.plot(t_plot, y * scale, color="tab:red", lw=1.0)
-        ax.set_ylabel(label, fontsize=8)
-        ax.grid(alpha=0.3)
-        if name == "relative":
-            p = result.params
-            for level in (p.G_2, -p.G_3):
-                ax.axhline(level * 1e3, color="tab:blue", lw=0.8, ls="--")
-    axes[-1].set_xlabel("time [s]")
+    draw_panels(axes, result, panels, periods_shown, samples_per_period)
     e = result.excitation
     axes[0].set_title(
         f"f = {e.f:g} Hz, P_d = {e.P_d * 1e3:.1f} mN, D = {e.D:g} ({result.method}); "
