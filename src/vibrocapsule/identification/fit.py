@@ -40,6 +40,7 @@ from types import SimpleNamespace
 import numpy as np
 from scipy.optimize import least_squares
 from scipy.stats import qmc
+from threadpoolctl import threadpool_limits
 
 from ..errors import ParameterError, VibrocapsuleError
 from ..experiment.processing import SCHMITT_HIGH, SCHMITT_LOW, PWMTiming, detect_pwm
@@ -449,9 +450,12 @@ def _fit_one(prob, base, names, ref, h, lo, hi, n_global, n_starts, rng_seed, ma
             z[free] = y
             return m.residuals(z)
 
-        sol = least_squares(fun, z0[free], bounds=(full_lo[free], full_hi[free]),
-                            method="trf", x_scale=scale[free], diff_step=1e-4,
-                            max_nfev=max_nfev)
+        # the Jacobians are small (samples x a few parameters): BLAS threads only
+        # contend with the simulations, so the linear algebra runs single-threaded
+        with threadpool_limits(limits=1, user_api="blas"):
+            sol = least_squares(fun, z0[free], bounds=(full_lo[free], full_hi[free]),
+                                method="trf", x_scale=scale[free], diff_step=1e-4,
+                                max_nfev=max_nfev)
         x = z0.copy()
         x[free] = sol.x
         jac = np.zeros((sol.fun.size, z0.size))
