@@ -106,3 +106,19 @@ def test_dense_output_agrees_with_scipy_including_pwm_edges(name, f, P_d, D):
         assert normalised_error(ex.dense[key], sp.dense[key], 1e-10, 1e-8) <= 1.0, key
     scale = np.max(np.abs(sp.dense["A_m"]))
     assert np.max(np.abs(ex.dense["A_m"] - sp.dense["A_m"])) <= 1e-7 * scale
+
+
+def test_zero_gaps_free_zone_is_a_point():
+    """G_2 = G_3 = 0 (and a pre-compressed spring): the shaft passes from one constraint
+    straight into the other; both solvers log the exit and the entry at the same instant."""
+    p = get_preset("case1").replace(G_1=2.5e-5, G_2=0.0, G_3=0.0, k_2=20.0, k_3=2400.0,
+                                     M_m=0.002, M_c=0.01, mu=0.35, k_1=7.0, c=0.15)
+    exc = PWMExcitation(P_d=0.0156, f=9.43, D=0.56)
+    ex = simulate(p, exc, transient_periods=2, periods=3)
+    sp = simulate(p, exc, transient_periods=2, periods=3, method="scipy")
+    assert ex.events.names == sp.events.names
+    names = ex.events.names
+    pairs = [(a, b) for a, b in zip(names, names[1:], strict=False)
+             if a == "forward_exit" and b == "backward_enter"]
+    assert pairs  # the degenerate crossing happens
+    assert normalised_error(ex.final_state[:2], sp.final_state[:2], 1e-12, 1e-8) <= 1.0

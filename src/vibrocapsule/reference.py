@@ -206,6 +206,13 @@ def run_scipy(p, P_d, f, D, state0, n_transient, n_window, t_out, *, rtol=1e-12,
                 break
         else:
             kind = kinds[hit]
+            # project the state onto the switching surface it just reached, so that
+            # rounding does not leave it on the far side of a neighbouring surface (with
+            # G_2 = G_3 = 0 the free zone is a single point and both surfaces coincide)
+            if kind in (codes.EV_FORWARD_ENTER, codes.EV_FORWARD_EXIT):
+                y[0] = y[1] + G_2
+            elif kind in (codes.EV_BACKWARD_ENTER, codes.EV_BACKWARD_EXIT):
+                y[0] = y[1] - G_3
             if kind == codes.EV_FORWARD_ENTER:
                 zone = 1
             elif kind in (codes.EV_FORWARD_EXIT, codes.EV_BACKWARD_EXIT):
