@@ -68,6 +68,12 @@ def run_scipy(p, P_d, f, D, state0, n_transient, n_window, t_out, *, rtol=1e-12,
     events = []
     atol = np.array([1e-15, 1e-15, 1e-13, 1e-13])
     max_step = max_step_fraction * T
+    # rounding allowances, as in the exact solver: a switching function that only touches
+    # zero (or is identically zero, e.g. at rest on a surface) is not an event; solve_ivp
+    # would otherwise report a "crossing" between two zero values
+    tol_x = 1e-12 * max(G_2 + G_3, 1e-3)
+    tol_f = 1e-12 * max(P_f, 1e-3)
+    tol_v = 1e-15
 
     y = np.array(state0, dtype=float)
     state_t = 0.0
@@ -116,21 +122,23 @@ def run_scipy(p, P_d, f, D, state0, n_transient, n_window, t_out, *, rtol=1e-12,
 
         funcs, kinds = [], []
         if mode_zone == 0:
-            funcs += [lambda t, yy: G_2 - (yy[0] - yy[1]), lambda t, yy: (yy[0] - yy[1]) + G_3]
+            funcs += [lambda t, yy: G_2 - (yy[0] - yy[1]) + tol_x,
+                      lambda t, yy: (yy[0] - yy[1]) + G_3 + tol_x]
             kinds += [codes.EV_FORWARD_ENTER, codes.EV_BACKWARD_ENTER]
         elif mode_zone == 1:
-            funcs.append(lambda t, yy: (yy[0] - yy[1]) - G_2)
+            funcs.append(lambda t, yy: (yy[0] - yy[1]) - G_2 + tol_x)
             kinds.append(codes.EV_FORWARD_EXIT)
         else:
-            funcs.append(lambda t, yy: -G_3 - (yy[0] - yy[1]))
+            funcs.append(lambda t, yy: -G_3 - (yy[0] - yy[1]) + tol_x)
             kinds.append(codes.EV_BACKWARD_EXIT)
         if mode_slip == 0:
             def fi(yy, F_e=F_e, zone=mode_zone):
                 return interaction_force_in_zone(zone, yy[0] - yy[1], yy[2] - yy[3], F_e, p)
-            funcs += [lambda t, yy, fi=fi: P_f - fi(yy), lambda t, yy, fi=fi: P_f + fi(yy)]
+            funcs += [lambda t, yy, fi=fi: P_f - fi(yy) + tol_f,
+                      lambda t, yy, fi=fi: P_f + fi(yy) + tol_f]
             kinds += [codes.EV_SLIP_BACKWARD, codes.EV_SLIP_FORWARD]
         elif not frictionless:
-            funcs.append(lambda t, yy, s=mode_slip: s * yy[3])
+            funcs.append(lambda t, yy, s=mode_slip: s * yy[3] + tol_v)
             kinds.append(codes.EV_STICK)
         for fn in funcs:
             fn.terminal = True
