@@ -68,23 +68,44 @@ def test_euler_at_paper_step_is_close_to_exact():
     assert (eu.impacts_forward, eu.impacts_backward) == (ex.impacts_forward, ex.impacts_backward)
 
 
-def test_short_excursion_between_contacts_is_not_skipped():
+def test_settling_onto_the_constraint_event_by_event():
     """Case 1, f = 4 Hz, P_d = 0.3 N, D = 0.7: during the long on-phase the shaft settles onto
-    the forward constraint through ever shorter bounces; one free flight at t ~ 0.4065 s lasts
-    only 0.15 ms. With solve_ivp's default bounded step (T/1000 = 0.25 ms) the reference skips
-    it; with T/50000 it sees every bounce and agrees with the exact solver event by event."""
+    the forward constraint through ever shorter bounces (one free flight at t ~ 0.4065 s lasts
+    0.15 ms). With a step bound of T/50000 the reference sees every bounce and agrees with the
+    exact solver event by event."""
     from vibrocapsule.reference import run_scipy
 
     p = get_preset("case1")
     exc = PWMExcitation(P_d=0.3, f=4.0, D=0.7)
     ex = simulate(p, exc, transient_periods=0, periods=2)
-    coarse = simulate(p, exc, transient_periods=0, periods=2, method="scipy")
-    assert coarse.n_events < ex.n_events  # the coarse reference misses bounces
     status, _, y, events, _, _ = run_scipy(p.as_array(), exc.P_d, exc.f, exc.D, np.zeros(4), 0, 2,
                                            np.empty(0), max_step_fraction=2e-5)
     assert status == 0
     assert [k for _, k, _ in events] == list(ex.events.kind)
     assert np.allclose([t for t, _, _ in events], ex.events.time, rtol=0, atol=1e-10)
+    assert normalised_error(y[:2], ex.final_state[:2], 1e-13, 1e-10) <= 1.0
+
+
+def test_short_slip_found_by_exact_and_stepped_over_by_coarse_scipy():
+    """A parameter set found by fuzzing: a stuck capsule's F_i dips past -P_f for 17.6 us.
+    The exact solver logs the slip; solve_ivp with its default step bound T/1000 (33 us)
+    steps over it, and with T/10000 it sees it, agreeing event by event with the exact one."""
+    from vibrocapsule import CapsuleParameters
+    from vibrocapsule.reference import run_scipy
+
+    p = CapsuleParameters(M_c=0.012314752333668933, M_m=0.0023612342566777284,
+                          mu=0.39712448124996946, G_1=0.0, G_2=0.0001357252497822079, G_3=0.0,
+                          k_1=5.2588684365461305, k_2=13795.471145230218,
+                          k_3=163.99279208663953, c=0.633281814826117, k_i=0.055, R_s=0.72)
+    exc = PWMExcitation(P_d=0.04537878360987447, f=30.71231194841943, D=0.38603974749839903)
+    ex = simulate(p, exc, transient_periods=0, periods=3)
+    slips = ex.events.of_kind("slip_forward")
+    assert np.any((slips > 0.0741) & (slips < 0.0742))
+    coarse = simulate(p, exc, transient_periods=0, periods=3, method="scipy")
+    assert coarse.events.names != ex.events.names
+    _, _, y, events, _, _ = run_scipy(p.as_array(), exc.P_d, exc.f, exc.D, np.zeros(4), 0, 3,
+                                      np.empty(0), max_step_fraction=1e-4)
+    assert [k for _, k, _ in events] == list(ex.events.kind)
     assert normalised_error(y[:2], ex.final_state[:2], 1e-13, 1e-10) <= 1.0
 
 
