@@ -78,7 +78,7 @@ def test_grazing_crossing_is_found_where_sampling_misses_it():
     sigma, q = 0.0, 1.0  # phi(t) = a0 + cos(t)
     a0 = 1.0 - 1e-10  # min of phi = -1e-10 at t = pi
     out, work = np.empty(_MAX_ROOTS), np.empty(_MAX_ROOTS)
-    t_cross = first_crossing(a0, 0.0, 0.0, 1.0, 0.0, sigma, q, 0.0, 3.7, False, 0.0, out, work)
+    t_cross = first_crossing(a0, 0.0, 0.0, 1.0, 0.0, sigma, q, 0.0, 3.7, 0.0, out, work)
     # exact: cos(t) = -a0 -> t = pi - acos(a0)
     assert t_cross == pytest.approx(math.pi - math.acos(a0), abs=1e-9)
     coarse = np.linspace(0.0, 3.7, 1001)
@@ -88,20 +88,20 @@ def test_grazing_crossing_is_found_where_sampling_misses_it():
 def test_touching_zero_is_not_a_crossing():
     out, work = np.empty(_MAX_ROOTS), np.empty(_MAX_ROOTS)
     # phi = 1 + cos t touches 0 at pi without going below
-    r = first_crossing(1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 4.0, False, 0.0, out, work)
+    r = first_crossing(1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 4.0, 0.0, out, work)
     assert r == -1.0
 
 
 def test_start_on_surface_moving_inward_is_not_an_event():
     out, work = np.empty(_MAX_ROOTS), np.empty(_MAX_ROOTS)
     # phi = sin t: starts at 0 and increases, crosses below zero at pi
-    r = first_crossing(0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 1.0, 0.0, 4.0, True, 1e-12, out, work)
+    r = first_crossing(0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 1.0, 0.0, 4.0, 1e-12, out, work)
     assert r == pytest.approx(math.pi, rel=1e-14)
 
 
 def test_start_on_surface_moving_outward_is_immediate():
     out, work = np.empty(_MAX_ROOTS), np.empty(_MAX_ROOTS)
-    r = first_crossing(0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 1.0, 0.0, 1.0, True, 1e-12, out, work)
+    r = first_crossing(0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 1.0, 0.0, 1.0, 1e-12, out, work)
     assert r == 0.0
 
 

@@ -203,7 +203,7 @@ def monotone_breakpoints(a0, a1, a2, P, Q, sigma, q, lo, hi, out, work) -> int:
 
 
 @jit
-def first_crossing(a0, a1, a2, P, Q, sigma, q, lo, hi, at_start, tol, out, work) -> float:
+def first_crossing(a0, a1, a2, P, Q, sigma, q, lo, hi, tol, out, work) -> float:
     """First time in ``[lo, hi]`` at which ``phi`` crosses from >= 0 to below ``-tol``.
 
     ``phi >= 0`` is the region where the current mode is valid. Returns -1 if
@@ -215,8 +215,7 @@ def first_crossing(a0, a1, a2, P, Q, sigma, q, lo, hi, at_start, tol, out, work)
     an event, and at rest on a constraint surface, ``phi`` is zero up to
     rounding. A decreasing piece that starts at or below zero and goes below
     ``-tol`` is an immediate event at its start (the vector field points out of
-    the mode, e.g. a tangent contact). ``at_start`` is kept for callers that
-    want to know whether ``lo`` begins a segment; the rule is the same.
+    the mode, e.g. a tangent contact).
     """
     nb = monotone_breakpoints(a0, a1, a2, P, Q, sigma, q, lo, hi, out, work)
     a = lo

@@ -258,7 +258,7 @@ def _stays_valid_after(c0, c1, c2, cP, cQ, sigma, q, t, tol) -> bool:
     if c1 != 0.0 or c2 != 0.0 or q <= 0.0 or sigma <= 0.0:
         return False
     envelope = math.sqrt(cP * cP + cQ * cQ / q) * math.exp(-sigma * t)
-    return c0 - envelope > 0.0 and c0 - envelope >= -tol
+    return c0 - envelope >= -tol
 
 
 @jit
@@ -437,7 +437,6 @@ def run_exact(
         lo = 0.0
         while lo < h:
             hi = min(h, lo + chunk)
-            at_start = lo == 0.0
             best = -1.0
             best_kind = _NO_EVENT
             n_active = 0
@@ -451,7 +450,7 @@ def run_exact(
                 n_active += 1
                 top = hi if best < 0.0 else best
                 r = first_crossing(fn[j, 0], fn[j, 1], fn[j, 2], fn[j, 3], fn[j, 4], sigma, q,
-                                   lo, top, at_start, fn_tol[j], out, work)
+                                   lo, top, fn_tol[j], out, work)
                 if r >= 0.0 and (best < 0.0 or r < best):
                     best, best_kind = r, fn_kind[j]
             if best >= 0.0:
