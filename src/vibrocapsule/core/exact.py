@@ -378,7 +378,6 @@ def run_exact(
     strobe[0, 1] = xc
     strobe[0, 2] = v + vc
     strobe[0, 3] = vc
-    # output times at t = 0 before the loop
     t_end = n_total * T
 
     while True:
