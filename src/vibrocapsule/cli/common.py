@@ -29,6 +29,18 @@ def model_from_args(args: argparse.Namespace) -> CapsuleParameters:
     return get_preset(args.preset or "case1")
 
 
+def add_excitation_options(parser: argparse.ArgumentParser, *, amplitude: float = 0.2826,
+                           frequency: float = 9.0, duty: float = 0.5, note: str = "") -> None:
+    """``--amplitude`` [N], ``--frequency`` [Hz] and ``--duty`` of Eq. (5), with defaults."""
+    suffix = f", {note}" if note else ""
+    parser.add_argument("--amplitude", type=float, default=amplitude, metavar="P_d",
+                        help=f"PWM amplitude P_d [N] (default {amplitude:g}{suffix})")
+    parser.add_argument("--frequency", type=float, default=frequency, metavar="f",
+                        help=f"PWM frequency f [Hz] (default {frequency:g}{suffix})")
+    parser.add_argument("--duty", type=float, default=duty, metavar="D",
+                        help=f"duty cycle ratio D in (0, 1) (default {duty:g})")
+
+
 def add_window_options(parser: argparse.ArgumentParser, *, transient: int, periods: int) -> None:
     """``--transient N_0`` and ``--periods N_a``."""
     parser.add_argument("--transient", type=int, default=transient, metavar="N_0",

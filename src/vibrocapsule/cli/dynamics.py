@@ -16,16 +16,11 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..parameters import PWMExcitation
-from .common import MM, add_model_options, model_from_args, parse_state
+from .common import MM, add_excitation_options, add_model_options, model_from_args, parse_state
 
 
 def _add_excitation(p) -> None:
-    p.add_argument("--amplitude", type=float, default=0.1833, metavar="P_d",
-                   help="PWM amplitude P_d [N] (default 0.1833, Fig. 8)")
-    p.add_argument("--frequency", type=float, default=16.0, metavar="f",
-                   help="PWM frequency f [Hz] (default 16, Fig. 8)")
-    p.add_argument("--duty", type=float, default=0.5, metavar="D",
-                   help="duty cycle ratio D in (0, 1) (default 0.5)")
+    add_excitation_options(p, amplitude=0.1833, frequency=16.0, note="Fig. 8")
 
 
 def _add_parallel(p, *, checkpoint: bool) -> None:

@@ -15,7 +15,7 @@ from ..errors import DataFileError, ParameterError
 from ..io.parameter_files import write_parameters
 from ..io.recordings import FORMATS, read_recording, write_recording
 from ..parameters import PWMExcitation
-from .common import MM, add_model_options, model_from_args
+from .common import MM, add_excitation_options, add_model_options, model_from_args
 
 
 def _pairs(items: list[str] | None, option: str) -> dict[str, str]:
@@ -67,12 +67,7 @@ def register(sub) -> None:
                        description="Simulate the model and sample it through the rig's sensors "
                                    "(LVDT, +/-50 g accelerometer, voltage; 1 kHz).")
     add_model_options(r)
-    r.add_argument("--amplitude", type=float, default=0.2826, metavar="P_d",
-                   help="PWM amplitude P_d [N] (default 0.2826)")
-    r.add_argument("--frequency", type=float, default=9.0, metavar="f",
-                   help="PWM frequency [Hz] (default 9)")
-    r.add_argument("--duty", type=float, default=0.5, metavar="D",
-                   help="duty cycle ratio (default 0.5)")
+    add_excitation_options(r)
     length = r.add_mutually_exclusive_group()
     length.add_argument("--duration", type=float, default=None, metavar="SECONDS",
                         help="recording length [s] (default 10)")

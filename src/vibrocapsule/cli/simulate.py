@@ -8,7 +8,14 @@ import json
 from ..errors import ParameterError
 from ..parameters import PWMExcitation
 from ..simulation import DEFAULT_EULER_STEPS, DEFAULT_PERIODS, DEFAULT_TRANSIENT_PERIODS, simulate
-from .common import MM, add_model_options, add_window_options, model_from_args, parse_state
+from .common import (
+    MM,
+    add_excitation_options,
+    add_model_options,
+    add_window_options,
+    model_from_args,
+    parse_state,
+)
 
 
 def register(sub) -> None:
@@ -16,12 +23,7 @@ def register(sub) -> None:
     p = sub.add_parser("simulate", help="simulate one operating point",
                        description="Simulate the capsule of Eqs. (5)-(8) at one PWM setting.")
     add_model_options(p)
-    p.add_argument("--amplitude", type=float, default=0.2826, metavar="P_d",
-                   help="PWM amplitude P_d [N] (default 0.2826)")
-    p.add_argument("--frequency", type=float, default=9.0, metavar="f",
-                   help="PWM frequency f [Hz] (default 9)")
-    p.add_argument("--duty", type=float, default=0.5, metavar="D",
-                   help="duty cycle ratio D in (0, 1) (default 0.5)")
+    add_excitation_options(p)
     add_window_options(p, transient=DEFAULT_TRANSIENT_PERIODS, periods=DEFAULT_PERIODS)
     p.add_argument("--initial", type=str, default=None, metavar="X_m,X_c,V_m,V_c",
                    help="initial state [m, m, m/s, m/s] (default rest, all zero)")
