@@ -156,11 +156,11 @@ def test_monte_carlo_resumes_from_its_checkpoint(tmp_path):
     ckpt = tmp_path / "mc.ckpt"
     d = _normal_set(1e-2)
     a = propagate(STANDARD, FIG14_FASTEST, d, 8, n_workers=1, progress=False,
-                  checkpoint=ckpt, **WINDOW)
+                  checkpoint=ckpt, chunk_size=4, **WINDOW)
     header, done = read_checkpoint(ckpt)
-    assert header["n_tasks"] == 8 and len(done) == 8
+    assert header["n_tasks"] == 2 and len(done) == 2  # two blocks of 4 samples
     b = propagate(STANDARD, FIG14_FASTEST, d, 8, n_workers=1, progress=False,
-                  checkpoint=ckpt, **WINDOW)  # everything read back, nothing rerun
+                  checkpoint=ckpt, chunk_size=4, **WINDOW)  # read back, nothing rerun
     assert np.array_equal(a.average_velocity, b.average_velocity)
 
 

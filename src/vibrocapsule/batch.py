@@ -45,7 +45,7 @@ from .simulation import (
 )
 
 __all__ = ["BatchResult", "event_budgets", "pack_excitations", "pack_parameters",
-           "simulate_many"]
+           "simulate_many", "valid_runs"]
 
 #: Stroboscopic rows kept by default: the window's ``N_a + 1`` samples.
 STROBE_MODES = ("window", "all", "none")
@@ -74,6 +74,11 @@ class BatchResult:
         Period index of ``strobe[:, 0]``.
     summary : ndarray, shape (N, N_SUMMARY)
         The kernels' summaries (``S_*`` layout of :mod:`vibrocapsule.core.codes`).
+    kernel_status : ndarray of int64, shape (N,), optional
+        The kernel's own status, before a run whose indices or ledger are not finite
+        is marked ``STATUS_NONFINITE`` in ``status`` (the closed loop, which keeps
+        no indices, uses this one, as :class:`~vibrocapsule.control.plant.ExactPlant`
+        does).
     """
 
     transient_periods: int
@@ -93,6 +98,7 @@ class BatchResult:
     strobe: np.ndarray
     strobe_first: int
     summary: np.ndarray
+    kernel_status: np.ndarray | None = None
 
     def __len__(self) -> int:
         return int(self.status.shape[0])
@@ -108,14 +114,20 @@ class BatchResult:
 
 
 # --------------------------------------------------------------------------- inputs
+def _column_ok(v: np.ndarray, spec) -> np.ndarray:
+    """Vectorised :meth:`FieldSpec.check` of one column: which values it accepts."""
+    ok = np.isfinite(v)
+    ok &= (v >= spec.lower) if spec.lower_inclusive else (v > spec.lower)
+    if not math.isinf(spec.upper):
+        ok &= (v <= spec.upper) if spec.upper_inclusive else (v < spec.upper)
+    return ok
+
+
 def _check_columns(table: np.ndarray, specs, what: str) -> None:
     """Vectorised :meth:`FieldSpec.check` of every column; the message names the run."""
     for k, spec in enumerate(specs):
         v = table[:, k]
-        ok = np.isfinite(v)
-        ok &= (v >= spec.lower) if spec.lower_inclusive else (v > spec.lower)
-        if not math.isinf(spec.upper):
-            ok &= (v <= spec.upper) if spec.upper_inclusive else (v < spec.upper)
+        ok = _column_ok(v, spec)
         if not ok.all():
             i = int(np.flatnonzero(~ok)[0])
             raise ParameterError(
@@ -164,6 +176,29 @@ def pack_parameters(params) -> np.ndarray:
 def pack_excitations(excitation) -> np.ndarray:
     """Excitations as an ``(N, 3)`` array of ``(P_d, f, D)``, validated (as `pack_parameters`)."""
     return _as_table(excitation, PWMExcitation, EXCITATION_FIELDS, "excitation")
+
+
+def valid_runs(params: np.ndarray, excitation: np.ndarray) -> np.ndarray:
+    """Which rows of ``(N, 13)`` parameter and ``(N, 3)`` excitation tables are valid.
+
+    A row is valid when every value meets its field's constraint
+    (:data:`~vibrocapsule.parameters.PHYSICAL_FIELDS`,
+    :data:`~vibrocapsule.parameters.EXCITATION_FIELDS`): exactly the rows for which
+    :class:`CapsuleParameters` and :class:`PWMExcitation` would not raise. Studies
+    that count invalid samples as failed (the uncertainty studies, the design search)
+    pass only the valid rows to :func:`simulate_many`.
+
+    Returns
+    -------
+    ndarray of bool, shape (N,)
+    """
+    p = np.asarray(params, dtype=float).reshape(-1, len(PHYSICAL_FIELDS))
+    e = np.asarray(excitation, dtype=float).reshape(-1, len(EXCITATION_FIELDS))
+    ok = np.ones(max(p.shape[0], e.shape[0]), dtype=bool)
+    for table, specs in ((p, PHYSICAL_FIELDS), (e, EXCITATION_FIELDS)):
+        for k, spec in enumerate(specs):
+            ok &= _column_ok(table[:, k], spec)
+    return ok
 
 
 def _broadcast(table: np.ndarray, n: int, what: str) -> np.ndarray:
@@ -306,6 +341,7 @@ def _assemble_many(p, e, s0, n0, na, status, summary, final, start, rows, first)
     ledger = summary[:, [codes.S_WORK_EXCITATION, codes.S_DAMPING_LOSS, codes.S_FRICTION_LOSS,
                          codes.S_ENERGY_START, codes.S_ENERGY_END, codes.S_KINETIC_START,
                          codes.S_KINETIC_END]]
+    kernel_status = status.astype(np.int64)
     ok = status == codes.STATUS_OK
     finite = (np.isfinite(v_avg) & np.isfinite(p_avg) & np.isfinite(eff) & np.isfinite(stuck)
               & np.all(np.isfinite(ledger), axis=1))
@@ -332,4 +368,5 @@ def _assemble_many(p, e, s0, n0, na, status, summary, final, start, rows, first)
         strobe=rows,
         strobe_first=first,
         summary=summary,
+        kernel_status=kernel_status,
     )

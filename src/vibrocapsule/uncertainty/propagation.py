@@ -3,9 +3,13 @@
 The samples are a scrambled Sobol' sequence (:class:`scipy.stats.qmc.Sobol`) on
 the unit cube, mapped to the parameter distributions by their inverse CDFs
 (:meth:`DistributionSet.transform`, correlations by a Gaussian copula). Every
-sample is one simulation evaluated through
-:func:`~vibrocapsule.executor.run_tasks`: serially, on a process pool or
-on a Dask cluster, resumable from a checkpoint file.
+sample is one exact simulation. The samples are evaluated in blocks of
+:data:`SAMPLE_BLOCK` (:func:`evaluate_samples`): each block is one compiled
+parallel call of :func:`~vibrocapsule.batch.simulate_many`, and the blocks are
+the tasks of :func:`~vibrocapsule.executor.run_tasks`, run in this process on
+``n_workers`` threads or on a Dask cluster, resumable from a checkpoint file.
+The numbers are bit-identical to one :func:`~vibrocapsule.simulate` call per
+sample (:meth:`OperatingPointModel.__call__`).
 
 Outputs:
 
@@ -32,7 +36,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import ParameterError, VibrocapsuleError
-from ..executor import run_tasks
+from ..executor import run_tasks, task_key
 from ..parameters import CapsuleParameters, PWMExcitation, field_spec
 from ..simulation import DEFAULT_PERIODS, DEFAULT_TRANSIENT_PERIODS, simulate
 from ..studies.grid import point_inputs
@@ -40,9 +44,11 @@ from .distributions import DistributionSet
 
 __all__ = [
     "QUANTILES",
+    "SAMPLE_BLOCK",
     "OperatingPointModel",
     "UncertaintyResult",
     "VelocityBands",
+    "evaluate_samples",
     "optimum_spread",
     "propagate",
     "quasi_random_samples",
@@ -53,6 +59,9 @@ __all__ = [
 
 #: Quantiles reported for every output: name -> probability.
 QUANTILES = {"p05": 0.05, "p50": 0.50, "p95": 0.95}
+#: Samples per compiled batch call (one task of the executor). Fixed, so that a
+#: checkpoint's layout does not depend on the machine (as the sweep's ``BATCH_BLOCK``).
+SAMPLE_BLOCK = 512
 
 
 def quasi_random_samples(dset: DistributionSet, n: int, *, seed: int | None = 0) -> np.ndarray:
@@ -99,6 +108,129 @@ class OperatingPointModel:
         if not r.success:
             return math.nan, math.nan
         return float(r.average_velocity), float(r.efficiency)
+
+    def tables(self, points: np.ndarray, frequencies: np.ndarray | None = None):
+        """Packed parameter and excitation tables of the samples ``points`` (n, d).
+
+        The batch form of :func:`~vibrocapsule.studies.grid.point_inputs`: each row
+        is the nominal model with the sample's values in place of the uncertain
+        fields. ``frequencies`` (n,) replaces the excitation's ``f`` first (the
+        ``V(f)`` bands), so an uncertain ``f`` still wins, as in the per-sample path.
+
+        Returns
+        -------
+        p_table : ndarray, shape (n, 13)
+        e_table : ndarray, shape (n, 3)
+        valid : ndarray of bool, shape (n,)
+            Rows whose values all lie in their fields' valid ranges.
+        """
+        from ..batch import valid_runs
+
+        x = np.asarray(points, dtype=float).reshape(-1, len(self.names))
+        n = x.shape[0]
+        p_fields = CapsuleParameters.field_names()
+        e_fields = ("P_d", "f", "D")
+        p_table = np.tile(self.params.as_array(), (n, 1))
+        e_table = np.tile(np.array([self.excitation.P_d, self.excitation.f,
+                                    self.excitation.D]), (n, 1))
+        if frequencies is not None:
+            e_table[:, 1] = np.asarray(frequencies, dtype=float).reshape(n)
+        for j, name in enumerate(self.names):
+            if name in e_fields:
+                e_table[:, e_fields.index(name)] = x[:, j]
+            else:
+                p_table[:, p_fields.index(name)] = x[:, j]
+        return p_table, e_table, valid_runs(p_table, e_table)
+
+    def evaluate_block(self, points: np.ndarray, frequencies: np.ndarray | None = None, *,
+                       n_threads: int | None = None) -> np.ndarray:
+        """``(average_velocity, efficiency)`` of every sample, in one compiled call.
+
+        Bit-identical, row by row, to :meth:`__call__` of each sample: invalid values
+        or a failed simulation give ``(nan, nan)``.
+
+        Parameters
+        ----------
+        points : ndarray, shape (n, d)
+            Values of :attr:`names` per sample. [SI]
+        frequencies : ndarray, shape (n,), optional
+            Excitation frequency per sample (see :meth:`tables`). [Hz]
+        n_threads : int, optional
+            Threads of :func:`~vibrocapsule.batch.simulate_many`.
+
+        Returns
+        -------
+        ndarray, shape (n, 2)
+        """
+        from ..batch import simulate_many
+
+        p_table, e_table, valid = self.tables(points, frequencies)
+        out = np.full((p_table.shape[0], 2), np.nan)
+        if valid.any():
+            r = simulate_many(p_table[valid], e_table[valid],
+                              transient_periods=self.transient_periods,
+                              periods=self.periods, strobe="none", n_threads=n_threads)
+            ok = r.success
+            rows = np.flatnonzero(valid)[ok]
+            out[rows, 0] = r.average_velocity[ok]
+            out[rows, 1] = r.efficiency[ok]
+        return out
+
+
+@dataclass(frozen=True)
+class _BlockTask:
+    """Worker of the batch path: a block of samples (and frequencies) in one call."""
+
+    model: OperatingPointModel
+    n_threads: int | None
+
+    def __call__(self, task) -> np.ndarray:
+        points, frequencies = task
+        return self.model.evaluate_block(points, frequencies, n_threads=self.n_threads)
+
+
+def evaluate_samples(model, points: np.ndarray, frequencies: np.ndarray | None = None, *,
+                     n_workers: int | None = None, client=None, checkpoint=None,
+                     progress: bool | None = None, chunk_size: int | None = None,
+                     desc: str = "samples"):
+    """Evaluate ``model`` at every row of ``points`` through the executor.
+
+    A model with an ``evaluate_block`` method (:class:`OperatingPointModel`) runs
+    on the batch path: blocks of ``chunk_size`` samples (default
+    :data:`SAMPLE_BLOCK`), each one compiled call of
+    :func:`~vibrocapsule.batch.simulate_many`. Without a Dask client the blocks run
+    in this process, each on ``n_workers`` threads (default all cores); with a
+    client each block is one Dask task on one thread. Finished blocks are
+    checkpointed; the checkpoint's key names the block size, so a study resumes
+    with the same ``chunk_size``. Any other model (a picklable function of one
+    sample's tuple of values) is one task per sample, as before; ``frequencies``
+    is then not allowed.
+
+    Returns
+    -------
+    ndarray, shape (n, k), for a batch model; else the list of ``model(values)``.
+    """
+    points = np.asarray(points, dtype=float)
+    if not hasattr(model, "evaluate_block"):
+        if frequencies is not None:
+            raise ParameterError("`frequencies` needs a model with `evaluate_block`")
+        tasks = [tuple(float(x) for x in row) for row in points]
+        return run_tasks(model, tasks, n_workers=n_workers, client=client,
+                         checkpoint=checkpoint, progress=progress, chunk_size=chunk_size,
+                         desc=desc)
+    block = SAMPLE_BLOCK if chunk_size is None else int(chunk_size)
+    if block < 1:
+        raise ParameterError(f"`chunk_size` must be an integer >= 1; got {chunk_size!r}")
+    n = points.shape[0]
+    freqs = None if frequencies is None else np.asarray(frequencies, dtype=float).reshape(n)
+    blocks = [(points[i:i + block], None if freqs is None else freqs[i:i + block])
+              for i in range(0, n, block)]
+    func = _BlockTask(model, 1 if client is not None else n_workers)
+    key = f"{task_key(_BlockTask(model, None), blocks)}:batch{block}"
+    out = run_tasks(func, blocks, n_workers=1 if client is None else None, client=client,
+                    checkpoint=checkpoint, progress=progress, chunk_size=1, key=key,
+                    desc=desc)
+    return np.concatenate(out) if out else np.empty((0, 2))
 
 
 def summarise(values: np.ndarray) -> dict[str, float]:
@@ -170,6 +302,7 @@ class UncertaintyResult:
 
 def _run(model: Callable, points: np.ndarray, *, n_workers, client, checkpoint, progress,
          desc: str) -> list:
+    """One executor task per sample (the models that have no batch form)."""
     tasks = [tuple(float(x) for x in row) for row in points]
     return run_tasks(model, tasks, n_workers=n_workers, client=client, checkpoint=checkpoint,
                      progress=progress, desc=desc)
@@ -188,6 +321,7 @@ def propagate(
     client=None,
     checkpoint=None,
     progress: bool | None = None,
+    chunk_size: int | None = None,
 ) -> UncertaintyResult:
     """Propagate parameter distributions to ``V_avg`` and efficiency at one operating point.
 
@@ -202,9 +336,10 @@ def propagate(
         Scrambling seed (results are reproducible for a given seed).
     transient_periods, periods : int
         ``N_0``, ``N_a`` of each simulation.
-    n_workers, client, checkpoint, progress
-        Passed to :func:`~vibrocapsule.executor.run_tasks` (serial, pool, Dask;
-        a checkpoint makes the study resumable).
+    n_workers, client, checkpoint, progress, chunk_size
+        Threads (default all cores) or a Dask cluster, a checkpoint (resumable),
+        a progress bar, samples per compiled call (default :data:`SAMPLE_BLOCK`):
+        see :func:`evaluate_samples`. The results do not depend on them.
 
     Returns
     -------
@@ -223,26 +358,14 @@ def propagate(
     model = OperatingPointModel(params, excitation, distributions.names, transient_periods,
                                 periods)
     points = quasi_random_samples(distributions, samples, seed=seed)
-    values = np.array(_run(model, points, n_workers=n_workers, client=client,
-                           checkpoint=checkpoint, progress=progress, desc="uncertainty"),
-                      dtype=float).reshape(-1, 2)
+    values = evaluate_samples(model, points, n_workers=n_workers, client=client,
+                              checkpoint=checkpoint, progress=progress,
+                              chunk_size=chunk_size, desc="uncertainty")
     nominal = model(tuple(distributions.nominal[n] for n in distributions.names))[0]
     return UncertaintyResult(distributions.names, points, values[:, 0], values[:, 1], nominal)
 
 
 # --------------------------------------------------------------------------- V(f) bands
-@dataclass(frozen=True)
-class _FrequencyPointModel:
-    base: OperatingPointModel
-
-    def __call__(self, task: tuple) -> tuple[float, float]:
-        f, values = task
-        model = OperatingPointModel(self.base.params, self.base.excitation.replace(f=f),
-                                    self.base.names, self.base.transient_periods,
-                                    self.base.periods)
-        return model(values)
-
-
 @dataclass(frozen=True)
 class VelocityBands:
     """``V(f)`` under uncertainty: per frequency, the mean and the quantiles of ``V_avg``."""
@@ -284,18 +407,26 @@ def velocity_bands(
     client=None,
     checkpoint=None,
     progress: bool | None = None,
+    chunk_size: int | None = None,
 ) -> VelocityBands:
-    """The ``V(f)`` curve as bands: the same parameter samples at every frequency."""
+    """The ``V(f)`` curve as bands: the same parameter samples at every frequency.
+
+    The ``samples x frequencies`` runs go through :func:`evaluate_samples` (blocks of
+    ``chunk_size`` runs, each one compiled call), as in :func:`propagate`.
+    """
     freqs = np.asarray(frequencies, dtype=float).reshape(-1)
     if freqs.size == 0 or not np.all(np.isfinite(freqs)) or np.any(freqs <= 0):
         raise ParameterError("`frequencies` must be finite values > 0 Hz")
     base = OperatingPointModel(params, excitation, distributions.names, transient_periods,
                                periods)
     points = quasi_random_samples(distributions, samples, seed=seed)
-    tasks = [(float(f), tuple(float(x) for x in row)) for row in points for f in freqs]
-    out = run_tasks(_FrequencyPointModel(base), tasks, n_workers=n_workers, client=client,
-                    checkpoint=checkpoint, progress=progress, desc="V(f) bands")
-    v = np.array([o[0] for o in out], dtype=float).reshape(points.shape[0], freqs.size)
+    # sample-major: the runs of sample 0 at every frequency, then sample 1, ...
+    rows = np.repeat(points, freqs.size, axis=0)
+    f_rows = np.tile(freqs, points.shape[0])
+    out = evaluate_samples(base, rows, f_rows, n_workers=n_workers, client=client,
+                           checkpoint=checkpoint, progress=progress, chunk_size=chunk_size,
+                           desc="V(f) bands")
+    v = out[:, 0].reshape(points.shape[0], freqs.size)
     return VelocityBands(freqs, v, distributions.names)
 
 

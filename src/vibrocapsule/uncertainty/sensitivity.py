@@ -5,8 +5,10 @@ SALib owns the sampling (Saltelli's scheme on a scrambled Sobol' sequence,
 runs for ``N`` base samples and ``d`` inputs) and the estimators with their
 bootstrap confidence intervals (:func:`SALib.analyze.sobol.analyze`). This
 module only evaluates the samples, through
-:func:`~vibrocapsule.executor.run_tasks` (serial, pool, Dask,
-resumable), and checks convergence.
+:func:`~vibrocapsule.uncertainty.propagation.evaluate_samples` (the capsule's
+model on the batch path: blocks of samples, each one compiled call of
+:func:`~vibrocapsule.batch.simulate_many`; any other function one executor task
+per sample; threads, pool or Dask, resumable), and checks convergence.
 
 Convergence check: the rows of Saltelli's design for ``N`` base samples are
 laid out base sample by base sample, and the scrambled Sobol' sequence of a
@@ -25,11 +27,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ParameterError, VibrocapsuleError
-from ..executor import run_tasks
 from ..parameters import CapsuleParameters, PWMExcitation
 from ..simulation import DEFAULT_PERIODS, DEFAULT_TRANSIENT_PERIODS
 from .distributions import DistributionSet
-from .propagation import OperatingPointModel
+from .propagation import OperatingPointModel, evaluate_samples
 
 __all__ = ["OUTPUTS", "SobolIndices", "capsule_sobol_indices", "sobol_indices"]
 
@@ -125,6 +126,7 @@ def sobol_indices(
     client=None,
     checkpoint=None,
     progress: bool | None = None,
+    chunk_size: int | None = None,
 ) -> dict[str, SobolIndices]:
     """Sobol' first and total indices of ``func`` for independent ``distributions``.
 
@@ -132,7 +134,8 @@ def sobol_indices(
     ----------
     func : callable
         Picklable top-level ``values (tuple, in distributions.names order) -> float``
-        or ``-> tuple of floats``.
+        or ``-> tuple of floats``; or a model with an ``evaluate_block`` method
+        (:class:`~.propagation.OperatingPointModel`), evaluated in blocks.
     distributions : DistributionSet
         Independent inputs (a correlation matrix is refused).
     base_samples : int, default 1024
@@ -145,8 +148,9 @@ def sobol_indices(
         reproducible too.
     num_resamples, conf_level
         Bootstrap of SALib's estimators.
-    n_workers, client, checkpoint, progress
-        Passed to :func:`~vibrocapsule.executor.run_tasks`.
+    n_workers, client, checkpoint, progress, chunk_size
+        Passed to :func:`~.propagation.evaluate_samples` (threads or processes, Dask,
+        a resumable checkpoint, samples or tasks per message).
 
     Returns
     -------
@@ -164,9 +168,9 @@ def sobol_indices(
     problem = distributions.salib_problem()
     d = problem["num_vars"]
     x = sobol_sample.sample(problem, n_base, calc_second_order=False, scramble=True, seed=seed)
-    tasks = [tuple(float(v) for v in row) for row in x]
-    raw = run_tasks(func, tasks, n_workers=n_workers, client=client, checkpoint=checkpoint,
-                    progress=progress, desc="sobol")
+    raw = evaluate_samples(func, x, n_workers=n_workers, client=client,
+                           checkpoint=checkpoint, progress=progress, chunk_size=chunk_size,
+                           desc="sobol")
     result: dict[str, SobolIndices] = {}
     for name, index in outputs.items():
         y = np.array([r if index is None else r[index] for r in raw], dtype=float)
@@ -180,7 +184,7 @@ def sobol_indices(
         res, ladder = _analyse(problem, y, n_base, d, num_resamples, conf_level, seed)
         result[name] = SobolIndices(tuple(problem["names"]), np.asarray(res["S1"]),
                                     np.asarray(res["ST"]), np.asarray(res["S1_conf"]),
-                                    np.asarray(res["ST_conf"]), n_base, len(tasks), ladder,
+                                    np.asarray(res["ST_conf"]), n_base, x.shape[0], ladder,
                                     conf_level)
     return result
 
