@@ -117,3 +117,48 @@ def test_robust_mu_range_from_a_track(tmp_path):
 
     mus = [s.mu for s in get_track("small_bowel").segments]
     assert c.robust_mu == (min(mus), max(mus))
+
+
+# --------------------------------------------------------------------------- batch path
+def _per_candidate(self, xs):
+    """The search's evaluation before the batch path: one ``simulate`` per candidate."""
+    from vibrocapsule.executor import run_tasks
+
+    return run_tasks(self.evaluator, xs, n_workers=1, progress=False)
+
+
+def test_evaluate_block_equals_one_call_per_candidate_with_spread():
+    import numpy as np
+
+    from vibrocapsule import PWMExcitation, get_preset
+    from vibrocapsule.design import DesignEvaluator
+
+    std = get_preset("standard")
+    spread = ((("mu", "set", 0.15),), (("mu", "set", 0.35),), (("k_2", "scale", 1.3),),
+              (("k_2", "scale", -1.0),))  # the last sample is invalid: robust -> NaN
+    spread_ok = spread[:3]
+    xs = [(20000.0, 1e-3, 35.0, 0.4), (-5.0, 1e-3, 35.0, 0.4),  # k_2 < 0: invalid
+          (12000.0, 0.7e-3, 26.0, 0.25), (28000.0, 1.3e-3, 39.0, 0.55)]
+    robust = {}
+    for sp in (spread, spread_ok, ()):
+        ev = DesignEvaluator(std, PWMExcitation(0.07, 35.0, 0.375), ("k_2", "G_2", "f", "D"),
+                             20, 20, sp)
+        block = ev.evaluate_block(xs, n_threads=2)
+        single = [ev(x) for x in xs]
+        np.testing.assert_array_equal(np.array(block), np.array(single))
+        assert math.isnan(block[1][0]) and math.isfinite(block[0][0])
+        robust[len(sp)] = block[0][2]
+    assert math.isnan(robust[4]) and math.isfinite(robust[3]) and math.isnan(robust[0])
+
+
+@pytest.mark.parametrize("objective", ["fastest", "robust"])
+def test_search_on_the_batch_path_equals_the_per_candidate_search(constraints, objective,
+                                                                   monkeypatch):
+    from vibrocapsule.design import search
+
+    batch = optimise_design(constraints, objective, n_workers=1, progress=False)
+    monkeypatch.setattr(search._Mapper, "_records", _per_candidate)
+    single = optimise_design(constraints, objective, n_workers=1, progress=False)
+    assert batch.design == single.design
+    assert batch.params == single.params and batch.excitation == single.excitation
+    assert batch.evaluations == single.evaluations

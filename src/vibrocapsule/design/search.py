@@ -10,6 +10,16 @@ evaluated through :func:`~vibrocapsule.executor.run_tasks` (serial,
 process pool or Dask), with ``updating="deferred"`` so that the serial and the
 parallel searches are identical.
 
+Batch path: a generation's candidates (and, for ``robust``, every candidate's
+spread samples) are evaluated in one compiled call of
+:func:`~vibrocapsule.batch.simulate_many` (:meth:`DesignEvaluator.evaluate_block`),
+on ``n_workers`` threads in this process, or split into blocks, one Dask task
+each, on a cluster. ``differential_evolution`` already hands the whole
+population to ``workers`` in one map, so its own ``vectorized=True`` (which
+also needs ``updating="deferred"``) is not needed: the search, its settings
+and its results are unchanged, every score bit-identical to one
+:func:`~vibrocapsule.simulate` call per candidate (tested on whole searches).
+
 Objectives (all maximised):
 
 * ``fastest``: ``V_avg``, Eq. (1);
@@ -75,6 +85,63 @@ class DesignEvaluator:
             return math.nan, math.nan
         return float(r.average_velocity), float(r.efficiency)
 
+    def evaluate_block(self, xs, *, n_threads: int | None = None) -> list:
+        """:meth:`__call__` of every candidate of ``xs`` (n, d), in one compiled call.
+
+        The candidates' runs and, for the robust objective, the spread runs of every
+        candidate whose own run succeeded are one
+        :func:`~vibrocapsule.batch.simulate_many` call; invalid values give NaN as in
+        :meth:`__call__`, and every number is bit-identical to it.
+
+        Returns
+        -------
+        list of (float, float, float)
+        """
+        from ..batch import simulate_many, valid_runs
+        from ..uncertainty.propagation import OperatingPointModel
+
+        x = np.asarray(xs, dtype=float).reshape(-1, len(self.names))
+        n = x.shape[0]
+        model = OperatingPointModel(self.base, self.excitation, self.names,
+                                    self.transient_periods, self.periods)
+        p_table, e_table, valid = model.tables(x)
+        fields = CapsuleParameters.field_names()
+        s = len(self.spread)
+        # the spread rows are built for every valid candidate; those whose own run
+        # fails are dropped after the call (as __call__ does not run them)
+        rows_p = [p_table]
+        rows_e = [e_table]
+        rows_ok = [valid]
+        for sample in self.spread:
+            ps = p_table.copy()
+            for name, mode, value in sample:
+                j = fields.index(name)
+                ps[:, j] = value if mode == "set" else p_table[:, j] * value
+            rows_p.append(ps)
+            rows_e.append(e_table)
+            rows_ok.append(valid & valid_runs(ps, e_table))
+        p_all = np.concatenate(rows_p)
+        e_all = np.concatenate(rows_e)
+        ok_all = np.concatenate(rows_ok)
+        v = np.full(p_all.shape[0], math.nan)
+        eff = np.full(p_all.shape[0], math.nan)
+        if ok_all.any():
+            r = simulate_many(p_all[ok_all], e_all[ok_all],
+                              transient_periods=self.transient_periods,
+                              periods=self.periods, strobe="none", n_threads=n_threads)
+            rows = np.flatnonzero(ok_all)[r.success]
+            v[rows] = r.average_velocity[r.success]
+            eff[rows] = r.efficiency[r.success]
+        out = []
+        for i in range(n):
+            robust = math.nan
+            if s and math.isfinite(v[i]):
+                arr = v[n + i::n][:s]
+                robust = math.nan if not np.all(np.isfinite(arr)) else float(
+                    np.quantile(arr, ROBUST_QUANTILE))
+            out.append((float(v[i]), float(eff[i]), robust))
+        return out
+
     def __call__(self, x) -> tuple[float, float, float]:
         try:
             p, e = point_inputs(self.base, self.excitation, self.names, [float(v) for v in x])
@@ -131,8 +198,23 @@ def _score(objective: str, record) -> float:
     return -value if math.isfinite(value) else _FAILED
 
 
+@dataclass(frozen=True)
+class _BlockTask:
+    """Worker of the batch path: a block of candidates in one compiled call."""
+
+    evaluator: DesignEvaluator
+    n_threads: int | None
+
+    def __call__(self, xs) -> list:
+        return self.evaluator.evaluate_block(xs, n_threads=self.n_threads)
+
+
 class _Mapper:
-    """The ``workers`` map of differential_evolution: evaluates through run_tasks, keeps all."""
+    """The ``workers`` map of differential_evolution: evaluates through run_tasks, keeps all.
+
+    Without a client the population is one block on ``n_workers`` threads; with one
+    it is split into two blocks per Dask worker, each a task on one thread.
+    """
 
     def __init__(self, evaluator, objective, n_workers, client, progress):
         self.evaluator = evaluator
@@ -142,10 +224,24 @@ class _Mapper:
         self.progress = progress
         self.archive: list[tuple[tuple[float, ...], tuple[float, float, float]]] = []
 
+    def _records(self, xs: list) -> list:
+        if not xs:
+            return []
+        if self.client is None:
+            task, blocks = _BlockTask(self.evaluator, self.n_workers), [xs]
+        else:
+            workers = max(1, len(self.client.scheduler_info().get("workers", {})))
+            size = math.ceil(len(xs) / (2 * workers))
+            task = _BlockTask(self.evaluator, 1)
+            blocks = [xs[i:i + size] for i in range(0, len(xs), size)]
+        out = run_tasks(task, blocks, n_workers=1 if self.client is None else None,
+                        client=self.client, progress=self.progress, chunk_size=1,
+                        desc=f"design ({self.objective})")
+        return [rec for block in out for rec in block]
+
     def __call__(self, func, xs):
         xs = [tuple(float(v) for v in x) for x in xs]
-        records = run_tasks(self.evaluator, xs, n_workers=self.n_workers, client=self.client,
-                            progress=self.progress, desc=f"design ({self.objective})")
+        records = self._records(xs)
         self.archive.extend(zip(xs, records, strict=True))
         return [_score(self.objective, r) for r in records]
 
@@ -269,7 +365,8 @@ def optimise_design(
     constraints : DesignConstraints
     objective : {"fastest", "efficient", "robust", "pareto"}
     n_workers, client, progress
-        Passed to :func:`~vibrocapsule.executor.run_tasks` for every generation.
+        Threads of the compiled batch call (default all cores), or a Dask cluster,
+        for every generation (module docstring); the results do not depend on them.
 
     Returns
     -------
