@@ -130,7 +130,8 @@ class CapsuleEnv(gym.Env):
         return np.clip(v, self.observation_space.low, self.observation_space.high).astype(
             np.float32)
 
-    def _decode(self, action) -> Action:
+    def decode(self, action) -> Action:
+        """The :class:`~.contract.Action` an element of :attr:`action_space` commands."""
         if self.discrete:
             return self.actions[int(action)]
         a = np.asarray(action, dtype=np.float64).reshape(-1)
@@ -157,12 +158,23 @@ class CapsuleEnv(gym.Env):
                 "legs_done": len(self.supervisor.leg_ends)}
 
     def step(self, action):
+        before, e0 = self.begin_step()
+        self.loop.step(self.decode(action))
+        return self.end_step(before, e0)
+
+    def begin_step(self) -> tuple[float, float]:
+        """The first part of :meth:`step`: the error and energy before the action.
+
+        :class:`~.vector_env.CapsuleVectorEnv` runs the closed loops' segments of
+        many environments in one compiled call between this and :meth:`end_step`.
+        """
         if self.loop is None:
             raise RuntimeError("call reset() before step()")
+        return abs(self._last.target - self._last.position), self.loop.energy
+
+    def end_step(self, before: float, e0: float):
+        """The last part of :meth:`step`: observation, reward, termination, info."""
         loop = self.loop
-        before = abs(self._last.target - self._last.position)
-        e0 = loop.energy
-        loop.step(self._decode(action))
         target = self.supervisor.target
         obs = loop.observe(target)
         over = self.supervisor.update(loop, obs)

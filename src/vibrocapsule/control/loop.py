@@ -230,12 +230,9 @@ class ClosedLoop:
         the record keeps the effective duty of every period. Does nothing once a
         segment has failed.
         """
-        if self.failed:
+        a = self.begin_step(command)
+        if a is None:
             return self.action
-        dt_prev = self.k / self.action.f
-        a = self.limits.apply(command, self.action, dt_prev)
-        self._decisions.append(self.n_periods)
-        self._commands.append((a.P_d, a.f, a.D, 0.0 if a.trigger is None else 1.0))
         if a.trigger is None:
             self._segment(a, self.k)
         else:
@@ -249,15 +246,32 @@ class ClosedLoop:
                 self._segment(Action(a.P_d, a.f, d_eff), 1)
                 if self.failed:
                     break
-        self.action = a
+        self.end_step(a)
         return a
+
+    def begin_step(self, command: Action) -> Action | None:
+        """The first part of :meth:`step`: the limits applied and the decision recorded.
+
+        Returns the command to run for ``k`` periods, or None once a segment has
+        failed (nothing is recorded then). A caller that runs the segment itself
+        (the vector environment, many loops in one compiled call) passes the kernel's
+        outputs to :meth:`record_segment` and then calls :meth:`end_step`.
+        """
+        if self.failed:
+            return None
+        dt_prev = self.k / self.action.f
+        a = self.limits.apply(command, self.action, dt_prev)
+        self._decisions.append(self.n_periods)
+        self._commands.append((a.P_d, a.f, a.D, 0.0 if a.trigger is None else 1.0))
+        return a
+
+    def end_step(self, a: Action) -> None:
+        """The last part of :meth:`step`: ``a`` becomes the operating point in force."""
+        self.action = a
 
     def _segment(self, a: Action, k: int) -> None:
         """Run ``k`` periods of the plain PWM ``a`` and record them."""
         status, n_logged, summary, final = self.plant.advance(self.state, a.P_d, a.f, a.D, k)
-        T = 1.0 / a.f
-        strobe = self.plant.strobe
-        t_local = np.arange(1, k + 1) * T if k > 1 else np.array([T])
         if n_logged:
             room = self.max_log - self._n_logged
             if room > 0:
@@ -266,6 +280,18 @@ class ClosedLoop:
                 self._ev_k.append(self.plant.ev_kind[:m].copy())
                 self._ev_s.append(self.plant.ev_state[:m].copy())
                 self._n_logged += m
+        self.record_segment(a, k, status, summary, final, self.plant.strobe)
+
+    def record_segment(self, a: Action, k: int, status: int, summary: np.ndarray,
+                       final: np.ndarray, strobe: np.ndarray) -> None:
+        """Record ``k`` periods of the plain PWM ``a`` run from :attr:`state` at :attr:`t`.
+
+        ``status``, ``summary`` and ``final`` are the exact kernel's outputs for that
+        run, ``strobe`` its ``k + 1`` stroboscopic rows (row ``j`` at ``j T``); it is
+        written into. A failed segment ends the loop, keeping its whole periods.
+        """
+        T = 1.0 / a.f
+        t_local = np.arange(1, k + 1) * T if k > 1 else np.array([T])
         self._n_events += int(summary[codes.S_EVENTS])
         if status != codes.STATUS_OK or not np.all(np.isfinite(final)):
             if status == codes.STATUS_OK:
