@@ -11,16 +11,20 @@ each once on the nominal model (time to target, energy per distance, control
 changes) and ``--runs`` times on plants drawn from a +-10 % uniform mismatch
 of M_c, M_m, mu, k_1, k_2, k_3, c (controller designed on the nominal model):
 success rate and median energy per distance. Then gymnasium environment steps
-per second (k = 1, continuous actions). Run::
+per second (k = 1, continuous actions), and the vector environment against N
+single environments (N = 1, 16, 256; environment steps per second, side by
+side, same actions, results checked identical). Run::
 
     .venv/bin/python benchmarks/bench_control.py [--runs 20] [--traverse-runs 6] [--json FILE]
-        [--no-refine] [--robust]
+        [--no-refine] [--robust] [--vector-only]
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
 import json
+import os
 import time
 
 import numpy as np
@@ -88,6 +92,56 @@ def bench_env(preset: str, n: int = 2000) -> dict:
             "steps_per_second": 1.0 / best}
 
 
+def _run_singles(singles, actions) -> np.ndarray:
+    for i, env in enumerate(singles):
+        env.reset(seed=i)
+    return np.array([np.stack([env.step(a[i])[0] for i, env in enumerate(singles)])
+                     for a in actions])
+
+
+def _run_vector(vec, actions) -> np.ndarray:
+    vec.reset(seed=0)
+    return np.array([vec.step(a)[0] for a in actions])
+
+
+def bench_vector_env(preset: str, sizes=(1, 16, 256), env_steps: int = 4096,
+                     repeat: int = 3) -> list[dict]:
+    """N single ``CapsuleEnv`` stepped in a loop against ``CapsuleVectorEnv(N)``.
+
+    The same random actions (seeded) for both; the observations are checked equal.
+    Steps per second count environment steps (N per vector step). Best of ``repeat``.
+    """
+    from vibrocapsule.control.env import CapsuleEnv
+    from vibrocapsule.control.vector_env import CapsuleVectorEnv
+
+    params = get_preset(preset)
+    mission = make_mission("traverse")
+    rows = []
+    for n in sizes:
+        steps = max(8, env_steps // n)
+        vec = {t: CapsuleVectorEnv(n, params, mission=mission, n_threads=t) for t in (1, 2)}
+        singles = [CapsuleEnv(params, mission=mission) for _ in range(n)]
+        vec[1].action_space.seed(0)
+        actions = [vec[1].action_space.sample() for _ in range(steps)]
+
+        paths = {"singles": functools.partial(_run_singles, singles, actions),
+                 "vector, 1 thread": functools.partial(_run_vector, vec[1], actions),
+                 "vector, 2 threads": functools.partial(_run_vector, vec[2], actions)}
+        for f in paths.values():  # warm up (kernels loaded)
+            f()
+        best = dict.fromkeys(paths, np.inf)
+        out = {}
+        for _ in range(repeat):
+            for name, f in paths.items():
+                t0 = time.perf_counter()
+                out[name] = f()
+                best[name] = min(best[name], time.perf_counter() - t0)
+        same = all(np.array_equal(out[k], out["singles"]) for k in out)
+        rows.append({"n": n, "steps": steps, "identical": same,
+                     **{f"{k}_steps_per_s": n * steps / w for k, w in best.items()}})
+    return rows
+
+
 def _fmt(x, scale=1.0, nd=3):
     return "-" if x is None else f"{x * scale:.{nd}g}"
 
@@ -110,7 +164,12 @@ def main() -> None:
                     help="operating map from the sweep's grid points only (no optimise pass)")
     ap.add_argument("--robust", action="store_true",
                     help="head each ladder with the best worst-case point (operating_map)")
+    ap.add_argument("--vector-only", action="store_true",
+                    help="only the vector environment against single environments")
     args = ap.parse_args()
+    if args.vector_only:
+        _print_vector(bench_vector_env(args.preset))
+        return
     print("| mission | controller | nominal success | time to target | energy/distance | "
           "overshoot | changes | success under +-10 % | median energy/distance (mismatch) |")
     print("|---|---|---|---|---|---|---|---|---|")
@@ -120,11 +179,28 @@ def main() -> None:
     for e in envs:
         print(f"env step ({e['preset']}, k = 1, action {e['action']}): {e['step_us']:.0f} us "
               f"= {e['steps_per_second']:.0f} steps/s")
+    vector = bench_vector_env(args.preset)
+    _print_vector(vector)
     if args.json:
         from vibrocapsule.io.atomic import write_text_atomic
 
-        write_text_atomic(args.json, json.dumps({"missions": rows, "env": envs}, indent=1),
+        write_text_atomic(args.json, json.dumps({"missions": rows, "env": envs,
+                                                 "vector_env": vector}, indent=1),
                           force=True)
+
+
+def _print_vector(rows) -> None:
+    print(f"\nvector environment (k = 1, random actions, traverse; load average "
+          f"{os.getloadavg()[0]:.1f}): environment steps per second")
+    print("| N | N single envs | vector, 1 thread | vector, 2 threads | vector 2 threads / "
+          "singles | identical |")
+    print("|---:|---:|---:|---:|---:|---|")
+    for r in rows:
+        print(f"| {r['n']} | {r['singles_steps_per_s']:,.0f} | "
+              f"{r['vector, 1 thread_steps_per_s']:,.0f} | "
+              f"{r['vector, 2 threads_steps_per_s']:,.0f} | "
+              f"{r['vector, 2 threads_steps_per_s'] / r['singles_steps_per_s']:.2f}x | "
+              f"{r['identical']} |")
 
 
 if __name__ == "__main__":

@@ -142,10 +142,10 @@ class CapsuleVectorEnv(VectorEnv):
             raise ValueError(f"expected {self.num_envs} actions; got {len(acts)}")
         steps = []  # (i, before, e0)
         batch = []  # (i, applied action)
-        resets = []
+        resets: set[int] = set()
         for i, env in enumerate(self.envs):
             if self.autoreset_mode == AutoresetMode.NEXT_STEP and self._autoreset[i]:
-                resets.append(i)
+                resets.add(i)
                 continue
             if self.autoreset_mode == AutoresetMode.DISABLED and self._autoreset[i]:
                 raise RuntimeError(f"sub-environment {i} has ended; reset it first "
@@ -161,10 +161,11 @@ class CapsuleVectorEnv(VectorEnv):
                 batch.append((i, a))
         if batch:
             self._run_segments(batch)
-        infos: dict = {}
         results = {}
         for i, before, e0 in steps:
             results[i] = self.envs[i].end_step(before, e0)
+        env_infos = []
+        finals = []  # (i, final obs, final info) of SAME_STEP resets
         for i in range(self.num_envs):
             if i in resets:
                 self._obs[i], info = self.envs[i].reset()
@@ -176,9 +177,10 @@ class CapsuleVectorEnv(VectorEnv):
                 self._obs[i], self._rewards[i] = obs, reward
                 self._terminations[i], self._truncations[i] = term, trunc
                 if self.autoreset_mode == AutoresetMode.SAME_STEP and (term or trunc):
-                    infos = self._add_info(infos, {"final_obs": obs, "final_info": info}, i)
+                    finals.append((i, obs, info))
                     self._obs[i], info = self.envs[i].reset()
-            infos = self._add_info(infos, info, i)
+            env_infos.append(info)
+        infos = self._merge_infos(env_infos, finals)
         self._autoreset = np.logical_or(self._terminations, self._truncations)
         return (self._obs.copy(), self._rewards.copy(), self._terminations.copy(),
                 self._truncations.copy(), infos)
@@ -197,6 +199,42 @@ class CapsuleVectorEnv(VectorEnv):
             loop.record_segment(a, k, int(r.kernel_status[j]), r.summary[j],
                                 r.final_state[j], r.strobe[j])
             loop.end_step(a)
+
+    def _merge_infos(self, env_infos: list, finals: list) -> dict:
+        """The vector ``info``: gymnasium's ``_add_info`` of every sub-environment's.
+
+        When there is no final observation and every info has the same keys with
+        scalar values (the usual step), the arrays are built one per key, with the
+        dtype ``_add_info`` gives them (the first environment's value type); else
+        ``_add_info`` runs env by env, as in ``SyncVectorEnv``.
+        """
+        first = env_infos[0]
+        keys = list(first)
+        if not finals and all(list(info) == keys for info in env_infos) and all(
+                not isinstance(first[key], (dict, np.ndarray)) for key in keys):
+            infos: dict = {}
+            mask = np.ones(self.num_envs, dtype=np.bool_)
+            for key in keys:
+                value = first[key]
+                numeric = type(value) in (int, float, bool) or issubclass(type(value),
+                                                                         np.number)
+                if numeric:
+                    array = np.zeros(self.num_envs, dtype=type(value))
+                    array[:] = [info[key] for info in env_infos]
+                else:
+                    array = np.full(self.num_envs, fill_value=None, dtype=object)
+                    for i, info in enumerate(env_infos):
+                        array[i] = info[key]
+                infos[key], infos[f"_{key}"] = array, mask.copy()
+            return infos
+        infos = {}
+        final_by_env = {i: (obs, info) for i, obs, info in finals}
+        for i, info in enumerate(env_infos):
+            if i in final_by_env:
+                obs, final_info = final_by_env[i]
+                infos = self._add_info(infos, {"final_obs": obs, "final_info": final_info}, i)
+            infos = self._add_info(infos, info, i)
+        return infos
 
     def _params_row(self, i: int, loop) -> np.ndarray:
         """The packed plant of sub-environment ``i`` (cached until its next reset)."""
