@@ -4,7 +4,8 @@ The paper's next step (Section 5) is closed-loop control of the capsule. This
 package runs controllers behind one contract (:mod:`.contract`) on the exact
 solver, segment by segment (:mod:`.loop`), scores them on missions
 (:mod:`.missions`, :mod:`.scoring`) and wraps the loop as a ``gymnasium.Env``
-(:mod:`.env`, optional extra ``[rl]``). See ``docs/control.md``.
+(:mod:`.env`, optional extra ``[rl]``), N of them stepped in one compiled call as a
+``gymnasium.vector.VectorEnv`` (:mod:`.vector_env`). See ``docs/control.md``.
 
 Examples
 --------

@@ -52,9 +52,13 @@ class CapsuleVectorEnv(VectorEnv):
         The plant of every sub-environment (default Case 1 of Table 1).
     autoreset_mode : AutoresetMode or str, default ``"NextStep"``
         As :class:`gymnasium.vector.SyncVectorEnv`.
-    n_threads : int, optional
-        Threads of :func:`~vibrocapsule.batch.simulate_many` (default all cores);
-        the results do not depend on it.
+    n_threads : int or None, default 1
+        Threads of :func:`~vibrocapsule.batch.simulate_many` (None: all cores); the
+        results do not depend on it. One by default: a step's kernel work is small
+        (one to ``k`` periods per environment, about a tenth of a step's time at
+        N = 256, the rest being each environment's own Python), and a parallel
+        region per step costs more than it saves on a shared machine (measured in
+        ``benchmarks/bench_control.py``).
     **env_kwargs
         Passed to every :class:`~.env.CapsuleEnv` (``mission``, ``limits``, ``k``,
         ``discrete``, ``triggers``, ``sensors``, ``mismatch``, ``w_energy``,
@@ -76,7 +80,7 @@ class CapsuleVectorEnv(VectorEnv):
 
     def __init__(self, num_envs: int, params=None, *,
                  autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
-                 n_threads: int | None = None, **env_kwargs: Any) -> None:
+                 n_threads: int | None = 1, **env_kwargs: Any) -> None:
         super().__init__()
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) \
                 or num_envs < 1:
