@@ -162,3 +162,14 @@ def test_search_on_the_batch_path_equals_the_per_candidate_search(constraints, o
     assert batch.design == single.design
     assert batch.params == single.params and batch.excitation == single.excitation
     assert batch.evaluations == single.evaluations
+
+
+@pytest.mark.slow
+def test_search_on_dask_equals_the_local_search(constraints):
+    distributed = pytest.importorskip("distributed")
+    local = optimise_design(constraints, "robust", n_workers=2, progress=False)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        dask = optimise_design(constraints, "robust", client=client, progress=False)
+    assert dask.design == local.design and dask.evaluations == local.evaluations
