@@ -3,7 +3,7 @@
 1. Transit of the 6 m small-bowel example (and the 6 m uniform track) on the standard
    capsule at Fig. 14's fastest point: wall time and PWM periods per second.
 2. A Sobol' study of 6 parameters (examples/gut/spread.toml) with N = 1,024 base
-   samples (N (d + 2) = 8,192 runs) on 2 local cores, and on a local Dask cluster of
+   samples (N (d + 2) = 8,192 runs) on 2 local threads, and on a local Dask cluster of
    2 single-threaded workers (skipped when distributed is not installed).
 3. A design optimisation (examples/gut/design_constraints.toml, objective fastest):
    evaluations and wall time.
@@ -67,7 +67,7 @@ def bench_sobol(n_base: int, dask: bool) -> None:
     res = capsule_sobol_indices(std, FIG14, dists, n_base, n_workers=2, progress=False)
     wall = time.perf_counter() - t0
     runs = res["average_velocity"].runs
-    print(f"sobol d={d} N={n_base}: {runs} runs on 2 local processes in {wall:.1f} s "
+    print(f"sobol d={d} N={n_base}: {runs} runs on 2 local threads in {wall:.1f} s "
           f"({runs / wall:,.0f} runs/s); intervals shrinking: "
           f"{res['average_velocity'].shrinking}")
     for name, s in res["average_velocity"].indices().items():
@@ -89,7 +89,7 @@ def bench_sobol(n_base: int, dask: bool) -> None:
         wall_d = time.perf_counter() - t0
     same = all((res_d["average_velocity"].first == res["average_velocity"].first).tolist())
     print(f"sobol on a local Dask cluster (2 workers): {wall_d:.1f} s "
-          f"({runs / wall_d:,.0f} runs/s); indices identical to the pool's: {same}")
+          f"({runs / wall_d:,.0f} runs/s); indices identical to the local run's: {same}")
 
 
 def bench_design() -> None:
