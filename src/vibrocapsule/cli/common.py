@@ -308,7 +308,8 @@ def add_progress_options(parser: argparse.ArgumentParser) -> None:
 def add_workers_option(parser: argparse.ArgumentParser) -> None:
     """``--workers N`` (default all cores; 1 = serial)."""
     parser.add_argument("--workers", type=count("--workers", 1), default=None, metavar="N",
-                        help="local worker processes [1] (default all cores; 1 = serial)")
+                        help="local cores to use, as threads or worker processes [1] "
+                             "(default all cores; 1 = serial)")
 
 
 def workers_of(args) -> int:
