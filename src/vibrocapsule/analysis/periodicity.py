@@ -27,6 +27,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..core import periodicity as kernels
+from ..core.periodicity import DRIFT_RTOL
 from ..errors import ParameterError
 
 #: Default normalised tolerance of the period test (see docs/design.md).
@@ -39,8 +41,11 @@ DEFAULT_REPEATS = 3
 DEFAULT_MIN_CHECKS = 4
 #: Periods between the two measurements of :func:`confirmed_period`.
 DEFAULT_CONFIRM_LAG = 50
-#: Allowed relative change of a sub-cycle offset over the lag in :func:`confirmed_period`.
-DRIFT_RTOL = 1e-3
+__all__ = [
+    "DEFAULT_CONFIRM_LAG", "DEFAULT_MAX_PERIOD", "DEFAULT_MIN_CHECKS", "DEFAULT_REPEATS",
+    "DEFAULT_TOLERANCE", "DRIFT_RTOL", "confirmed_period", "cycle_mismatch", "detect_period",
+    "period_of_result", "required_samples",
+]
 
 
 def required_samples(max_period: int = DEFAULT_MAX_PERIOD, repeats: int = DEFAULT_REPEATS,
@@ -49,22 +54,59 @@ def required_samples(max_period: int = DEFAULT_MAX_PERIOD, repeats: int = DEFAUL
     return max_period + max(repeats * max_period, min_checks) + 1
 
 
+def _check_count(name: str, value, minimum: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
+        raise ParameterError(f"`{name}` must be an integer >= {minimum}; got {value!r}")
+    return int(value)
+
+
+def _check_test_options(tol, max_period, repeats, min_checks) -> tuple[float, int, int, int]:
+    """Validated ``(tol, max_period, repeats, min_checks)`` of the period test."""
+    if not tol > 0:
+        raise ParameterError(f"`tol` must be > 0; got {tol!r}")
+    if int(max_period) < 1:
+        raise ParameterError(f"`max_period` must be >= 1; got {max_period!r}")
+    repeats = _check_count("repeats", repeats, 0)
+    min_checks = _check_count("min_checks", min_checks, 0)
+    if max(repeats, min_checks) < 1:
+        raise ParameterError("`repeats` or `min_checks` must be >= 1 (no samples compared)")
+    return float(tol), int(max_period), repeats, min_checks
+
+
+def _as_samples(points, scales) -> tuple[np.ndarray, np.ndarray]:
+    """Samples as a C-contiguous ``(n, d)`` float array and scales as ``(d,)``."""
+    y = np.asarray(points, dtype=float)
+    if y.ndim == 1:
+        y = y[:, None]
+    if y.ndim != 2 or y.shape[1] < 1:
+        raise ParameterError(f"`points` must have shape (n, d) with d >= 1; got {y.shape}")
+    d = y.shape[1]
+    s = np.ones(d) if scales is None else np.asarray(scales, dtype=float)
+    try:
+        s = np.broadcast_to(s, (d,))
+    except ValueError:
+        raise ParameterError(f"`scales` of shape {s.shape} do not fit {d} coordinates") from None
+    return np.ascontiguousarray(y), np.ascontiguousarray(s)
+
+
 def cycle_mismatch(points, k: int, *, scales=None, repeats: int = DEFAULT_REPEATS,
                    min_checks: int = DEFAULT_MIN_CHECKS) -> float:
     """Largest normalised difference ``|y(n) - y(n - k)| / s`` over the tail.
 
-    Returns ``inf`` when there are too few samples to make the comparison.
+    The tail is the last ``max(repeats * k, min_checks)`` samples. Returns
+    ``inf`` when there are too few samples to make the comparison, or a
+    difference is not finite. Computed by the compiled
+    :func:`vibrocapsule.core.periodicity.cycle_mismatch`.
     """
-    y = np.asarray(points, dtype=float)
-    s = np.ones(y.shape[-1]) if scales is None else np.asarray(scales, dtype=float)
-    m = max(repeats * k, min_checks)
-    if y.shape[0] < m + k:
-        return float("inf")
-    tail = y[-(m + k):]
-    d = np.abs(tail[k:] - tail[:-k]) / s
-    if not np.all(np.isfinite(d)):
-        return float("inf")
-    return float(np.max(d))
+    k = _check_count("k", k, 1)
+    _check_test_options(1.0, 1, repeats, min_checks)
+    y, s = _as_samples(points, scales)
+    return float(kernels.cycle_mismatch(y, s, k, int(repeats), int(min_checks)))
+
+
+def _one_history(points, scales):
+    y, s = _as_samples(points, scales)
+    return y[None], np.array([y.shape[0]], dtype=np.int64), s[None]
 
 
 def detect_period(
@@ -97,22 +139,23 @@ def detect_period(
     int
         The period ``k >= 1``, or ``0`` if the samples are not periodic within
         the horizon (or contain non-finite values).
+
+    Notes
+    -----
+    Computed by the compiled :func:`vibrocapsule.core.periodicity.detected_periods`
+    (which tests many histories in one call).
     """
-    if not tol > 0:
-        raise ParameterError(f"`tol` must be > 0; got {tol!r}")
-    if int(max_period) < 1:
-        raise ParameterError(f"`max_period` must be >= 1; got {max_period!r}")
-    y = np.asarray(points, dtype=float)
-    if y.ndim == 1:
-        y = y[:, None]
-    for k in range(1, int(max_period) + 1):
-        if cycle_mismatch(y, k, scales=scales, repeats=repeats, min_checks=min_checks) <= tol:
-            return k
-    return 0
+    tol, max_period, repeats, min_checks = _check_test_options(tol, max_period, repeats,
+                                                               min_checks)
+    history, lengths, s = _one_history(points, scales)
+    out = np.zeros(1, dtype=np.int64)
+    kernels.detected_periods(history, lengths, _FIRST_ROW, s, tol, max_period, repeats,
+                             min_checks, out)
+    return int(out[0])
 
 
-def _proper_divisors(k: int) -> list[int]:
-    return [j for j in range(1, k) if k % j == 0]
+#: The row list of a single history.
+_FIRST_ROW = np.zeros(1, dtype=np.int64)
 
 
 def confirmed_period(
@@ -146,26 +189,21 @@ def confirmed_period(
     int
         The confirmed period, or 0 when the samples are not periodic, not yet
         settled, or too short to confirm (fewer than ``L + 2k`` samples).
+
+    Notes
+    -----
+    Computed by the compiled :func:`vibrocapsule.core.periodicity.confirmed_periods`,
+    which :func:`~vibrocapsule.analysis.signature.motion_signatures_many` calls once
+    per settling round for all its runs.
     """
-    k = detect_period(points, scales=scales, tol=tol, max_period=max_period, repeats=repeats,
-                      min_checks=min_checks)
-    if k <= 1:
-        return k
-    y = np.asarray(points, dtype=float)
-    if y.ndim == 1:
-        y = y[:, None]
-    y = y / (np.ones(y.shape[-1]) if scales is None else np.asarray(scales, dtype=float))
-    L = k * -(-int(lag) // k)
-    n = y.shape[0]
-    if n < L + 2 * k:
-        return 0
-    for j in _proper_divisors(k):
-        for p in range(k):
-            now = y[n - 1 - p] - y[n - 1 - p - j]
-            before = y[n - 1 - p - L] - y[n - 1 - p - L - j]
-            if np.max(np.abs(now - before)) > DRIFT_RTOL * np.max(np.abs(before)) + tol:
-                return 0
-    return k
+    tol, max_period, repeats, min_checks = _check_test_options(tol, max_period, repeats,
+                                                               min_checks)
+    lag = _check_count("lag", lag, 0)
+    history, lengths, s = _one_history(points, scales)
+    out = np.zeros(1, dtype=np.int64)
+    kernels.confirmed_periods(history, lengths, _FIRST_ROW, s, tol, max_period, repeats,
+                              min_checks, lag, out)
+    return int(out[0])
 
 
 def period_of_result(result, *, tol: float = DEFAULT_TOLERANCE,
