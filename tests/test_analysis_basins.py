@@ -154,3 +154,93 @@ def test_batched_signatures_equal_one_motion_signature_per_state():
             assert got.forward_impacts == want.forward_impacts
             assert got.stick_phases == want.stick_phases
             assert np.array_equal(got.cycle, want.cycle)
+
+
+def _same_signature(got, want):
+    assert (got is None) == (want is None)
+    if want is not None:
+        assert got.period == want.period and got.periods_run == want.periods_run
+        assert got.average_velocity == want.average_velocity
+        assert (got.forward_impacts, got.backward_impacts, got.stick_phases,
+                got.stuck_fraction) == (want.forward_impacts, want.backward_impacts,
+                                        want.stick_phases, want.stuck_fraction)
+        assert np.array_equal(got.cycle, want.cycle)
+
+
+#: Basin settings for the lockstep test: Fig. 8 (two period-1 attractors); Case 2 between
+#: the period-1 and period-2 motions of Fig. 10 with a short horizon (period 2 confirmed in
+#: later rounds, unsettled states).
+LOCKSTEP_SETTINGS = [
+    ("case1", FIG8, {"transient": 20, "horizon": 120, "chunk": 20}, {1}, False),
+    ("case2", PWMExcitation(P_d=0.2758, f=18.5, D=0.465),
+     {"transient": 30, "horizon": 100, "chunk": 40, "tol": 1e-6, "max_period": 16}, {2}, True),
+]
+
+
+@pytest.mark.parametrize(("preset", "exc", "options", "periods", "unsettled"),
+                         LOCKSTEP_SETTINGS)
+def test_basin_grid_signatures_and_labels_equal_one_state_at_a_time(preset, exc, options,
+                                                                    periods, unsettled):
+    """A basin grid settled by the compiled lockstep path: every signature equals
+    motion_signature's for that state, and the labels equal those of the catalogue
+    matching one signature at a time."""
+    from vibrocapsule.analysis.basins import assemble_basins
+    from vibrocapsule.analysis.poincare import state_scales
+    from vibrocapsule.analysis.signature import (
+        AttractorCatalogue,
+        motion_signature,
+        motion_signatures_many,
+    )
+
+    params = get_preset(preset)
+    xs, ys = np.linspace(-2e-3, 3e-3, 5), np.linspace(-0.1, 0.1, 4)
+    states = plane_states("X_r", xs, "V_r", ys).reshape(-1, 4)
+    many = motion_signatures_many(params, exc, states, n_threads=2, **options)
+    one = [motion_signature(params, exc, s, **options) for s in states]
+    for got, want in zip(many, one, strict=True):
+        _same_signature(got, want)
+    assert {s.period for s in many if s is not None} == periods
+    assert any(s is None for s in many) == unsettled
+    b = assemble_basins(params, exc, "X_r", "V_r", xs, ys, many, np.zeros(4), options)
+    cat = AttractorCatalogue(state_scales(params, exc))
+    raw = np.array([cat.index(s) for s in one])
+    perm = cat.relabel()
+    want = np.where(raw >= 0, perm[np.maximum(raw, 0)], -1).reshape(b.labels.shape)
+    np.testing.assert_array_equal(b.labels, want)
+    assert len(b.attractors) == len(cat) >= 1
+
+
+def test_catalogue_index_many_equals_index_one_at_a_time():
+    """Signatures near and beyond the matching tolerances (counts, velocity, cycle
+    points), None among them, and a catalogue that already knows some attractors."""
+    from vibrocapsule.analysis.signature import AttractorCatalogue, MotionSignature
+
+    rng = np.random.default_rng(3)
+    scales = np.array([3.4e-3, 0.34, 0.34])
+    base = [MotionSignature(1, 1.0, 1.0, 1.0, 1.86e-3, np.array([[1e-3, 0.05, 0.01]])),
+            MotionSignature(1, 0.0, 0.0, 1.0, 0.0, np.array([[2e-4, 0.0, 0.0]])),
+            MotionSignature(2, 0.5, 0.0, 1.0, 5e-4, np.array([[1e-3, 0.1, 0.0],
+                                                               [2e-3, -0.1, 0.0]]))]
+    sigs = []
+    for _ in range(400):
+        if rng.random() < 0.1:
+            sigs.append(None)
+            continue
+        b = base[rng.integers(0, 3)]
+        step = rng.choice([0.0, 0.5e-3, 0.99e-3, 1.01e-3, 3e-3])  # normalised, tol 1e-3
+        cycle = b.cycle + step * scales * rng.choice([-1.0, 1.0], size=b.cycle.shape)
+        if b.period == 2 and rng.random() < 0.5:
+            cycle = cycle[::-1]
+        v = b.average_velocity * (1 + rng.choice([0.0, 5e-4, 2e-3]))
+        sigs.append(MotionSignature(b.period, b.forward_impacts, b.backward_impacts,
+                                    b.stick_phases + rng.choice([0.0, 0.0, 1.0]), v, cycle))
+    one, many = AttractorCatalogue(scales), AttractorCatalogue(scales)
+    for cat in (one, many):  # known before: two of the base attractors
+        assert [cat.index(s) for s in base[:2]] == [0, 1]
+    want = [one.index(s) for s in sigs]
+    got = many.index_many(sigs)
+    assert got.tolist() == want
+    assert len(one) == len(many) > 5
+    for a, b in zip(one.signatures, many.signatures, strict=True):
+        assert a is b or (a.counts == b.counts and np.array_equal(a.cycle, b.cycle))
+    assert AttractorCatalogue(scales).index_many([None, None]).tolist() == [-1, -1]

@@ -444,7 +444,7 @@ def assemble_basins(params, excitation, x, y, xs, ys, signatures, base, options,
                     match_tol: float = DEFAULT_MATCH_TOLERANCE) -> BasinResult:
     """Match the settled signatures of a grid into labelled attractors."""
     catalogue = AttractorCatalogue(state_scales(params, excitation), tol=match_tol)
-    raw = np.array([catalogue.index(s) for s in signatures], dtype=np.int64)
+    raw = catalogue.index_many(signatures)
     perm = catalogue.relabel()
     labels = np.where(raw >= 0, perm[np.maximum(raw, 0)] if perm.size else -1, -1)
     labels = labels.reshape(len(ys), len(xs))

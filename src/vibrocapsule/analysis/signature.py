@@ -36,6 +36,8 @@ from ..parameters import CapsuleParameters, PWMExcitation
 from .periodicity import (
     DEFAULT_CONFIRM_LAG,
     DEFAULT_MAX_PERIOD,
+    DEFAULT_MIN_CHECKS,
+    DEFAULT_REPEATS,
     DEFAULT_TOLERANCE,
     confirmed_period,
     required_samples,
@@ -357,6 +359,67 @@ class AttractorCatalogue:
         self.signatures.append(signature)
         return len(self.signatures) - 1
 
+    def index_many(self, signatures) -> np.ndarray:
+        """``[self.index(s) for s in signatures]``, on arrays.
+
+        Instead of matching each signature against the known attractors in turn,
+        each known attractor (in order) takes every still unmatched signature that
+        :meth:`MotionSignature.matches` it, tested on all of them at once; the first
+        signature left over is a new attractor, and so on. A signature is therefore
+        given the first known attractor it matches, as by :meth:`index` one at a
+        time (an attractor is always found before the signatures after its first),
+        with the same floating-point operations, so the labels are the same.
+        """
+        labels = np.full(len(signatures), -1, dtype=np.int64)
+        pending = np.array([i for i, s in enumerate(signatures) if s is not None],
+                           dtype=np.int64)
+        if not pending.size:
+            return labels
+        sigs = [signatures[i] for i in pending.tolist()]
+        k = np.array([s.period for s in sigs], dtype=np.int64)
+        rates = np.array([(s.forward_impacts, s.backward_impacts, s.stick_phases)
+                          for s in sigs], dtype=float).reshape(-1, 3)
+        counts = np.column_stack([k, np.rint(rates * k[:, None]).astype(np.int64)])
+        velocity = np.array([s.average_velocity for s in sigs], dtype=float)
+        group = {int(p): np.flatnonzero(k == p) for p in np.unique(k)}
+        cycles = {p: np.stack([sigs[j].cycle for j in idx.tolist()]) / self.scales
+                  for p, idx in group.items()}
+        position = np.empty(k.size, dtype=np.int64)  # index of each in its period group
+        for idx in group.values():
+            position[idx] = np.arange(idx.size)
+        unmatched = np.ones(k.size, dtype=bool)
+
+        def take(label: int, known: MotionSignature) -> None:
+            cand = unmatched & np.all(counts == np.array(known.counts), axis=1)
+            if not cand.any():
+                return
+            a, b = abs(known.average_velocity), np.abs(velocity[cand])
+            dv = np.abs(known.average_velocity - velocity[cand])
+            near = ~(dv > VELOCITY_ATOL + VELOCITY_RTOL * np.where(b > a, b, a))
+            cand[np.flatnonzero(cand)[~near]] = False
+            if not cand.any():
+                return
+            which = np.flatnonzero(cand)
+            x = known.cycle / self.scales
+            y = cycles[known.period][position[which]]
+            d = np.max(np.abs(x[None, :, None, :] - y[:, None, :, :]), axis=-1)
+            close = np.all(d.min(axis=2) <= self.tol, axis=1) \
+                & np.all(d.min(axis=1) <= self.tol, axis=1)
+            hit = which[close]
+            labels[pending[hit]] = label
+            unmatched[hit] = False
+
+        for label, known in enumerate(list(self.signatures)):
+            take(label, known)
+        while unmatched.any():
+            first = int(np.argmax(unmatched))
+            self.signatures.append(sigs[first])
+            label = len(self.signatures) - 1
+            labels[pending[first]] = label
+            unmatched[first] = False
+            take(label, sigs[first])
+        return labels
+
     def relabel(self) -> np.ndarray:
         """Permutation ``new_label[old_index]`` sorting by :meth:`MotionSignature.sort_key`.
 
@@ -385,10 +448,13 @@ def motion_signatures_many(
 
     The states settle in lockstep: every round runs all the unsettled ones for
     the same number of periods in one :func:`~vibrocapsule.batch.simulate_many`
-    call, then tests each for a period exactly as :func:`settle` does; the
-    settled cycles are then measured in one call per period ``k``. Every run
-    is the one :func:`motion_signature` would make, so the signatures are
-    identical to it, state by state.
+    call, appends their stroboscopic points ``(X_r, V_r, V_c)`` to one history
+    buffer ``(N, keep, 3)`` and tests all of them for a period in one call of
+    the compiled :func:`~vibrocapsule.core.periodicity.confirmed_periods`, exactly
+    as :func:`settle` does for one state (there is no Python per state per
+    round); the settled cycles are then measured in one call per period ``k``.
+    Every run is the one :func:`motion_signature` would make, so the signatures
+    are identical to it, state by state.
 
     Parameters
     ----------
@@ -401,6 +467,7 @@ def motion_signatures_many(
         As for :func:`motion_signature`.
     """
     from ..batch import simulate_many
+    from ..core.periodicity import confirmed_periods
 
     cycles = int(settle_options.pop("cycles", DEFAULT_CYCLES))
     transient = settle_options.get("transient", DEFAULT_TRANSIENT)
@@ -411,53 +478,84 @@ def motion_signatures_many(
     check_settle_options(transient=transient, horizon=horizon, chunk=chunk, tol=tol,
                          max_period=max_period)
     states = np.asarray(initial_states, dtype=float).reshape(-1, 4)
+    # settle() keeps the last `keep` samples before appending a round; the period test
+    # reads at most lag + 3 max_period of them, so a buffer of `keep` samples per state
+    # with the true history length gives the same test
     keep = required_samples(max_period) + DEFAULT_CONFIRM_LAG + 2 * int(max_period)
-    scales = state_scales(params, excitation)
     n_states = states.shape[0]
-    history = [bounded_coordinates(s[None, :]) for s in states]
-    settled: list[tuple[int, np.ndarray, int] | None] = [None] * n_states
-    active = np.arange(n_states)
+    scales = np.tile(state_scales(params, excitation), (n_states, 1))
+    history = np.zeros((n_states, keep, 3))
+    history[:, -1] = bounded_coordinates(states)
+    lengths = np.ones(n_states, dtype=np.int64)
+    period = np.zeros(n_states, dtype=np.int64)
+    settled_after = np.zeros(n_states, dtype=np.int64)
+    active = np.arange(n_states, dtype=np.int64)
     current = states.copy()
     done = 0
     n = max(int(transient), 1)
     while active.size:
         n = min(n, int(horizon) - done) if horizon > done else n
+        n_run = max(n, 1)
         r = simulate_many(params, excitation, current[active], transient_periods=0,
-                          periods=max(n, 1), strobe="all", n_threads=n_threads)
-        done += max(n, 1)
-        still = []
-        for j, i in enumerate(active):
-            if not r.success[j]:
-                continue  # a failed run: not settled (label -1)
-            pts = bounded_coordinates(r.strobe[j])
-            history[i] = np.concatenate([history[i][-keep:], pts[1:]])
-            k = confirmed_period(history[i], scales=scales, tol=tol, max_period=max_period)
-            if k:
-                settled[i] = (k, history[i][-1].copy(), done)
-            elif done < horizon:
-                current[i] = full_state(history[i][-1])
-                still.append(i)
-        active = np.array(still, dtype=np.int64)
+                          periods=n_run, strobe="all", n_threads=n_threads)
+        done += n_run
+        ok = r.success
+        rows = active[ok]  # a failed run is not settled (label -1)
+        _append_history(history, lengths, rows, bounded_coordinates(r.strobe[ok, 1:]))
+        confirmed_periods(history, lengths, rows, scales, float(tol), int(max_period),
+                          DEFAULT_REPEATS, DEFAULT_MIN_CHECKS, DEFAULT_CONFIRM_LAG, period)
+        found = period[rows] > 0
+        settled_after[rows[found]] = done
+        active = rows[~found] if done < horizon else rows[:0]
+        current[active] = full_state(history[active, -1])
         n = int(chunk)
-    out: list[MotionSignature | None] = [None] * n_states
-    for k in sorted({s[0] for s in settled if s is not None}):
-        idx = [i for i, s in enumerate(settled) if s is not None and s[0] == k]
+    return _measure_many(params, excitation, period, history[:, -1], settled_after, cycles,
+                         n_threads)
+
+
+def _append_history(history, lengths, rows, points) -> None:
+    """Append ``points[j]`` (shape (n, 3)) to the history of state ``rows[j]``, in place.
+
+    Histories are right-aligned in ``history`` (capacity ``keep``); the length
+    becomes ``min(length, keep) + n``, that of :func:`settle`'s concatenation of
+    its last ``keep`` samples with the new ones.
+    """
+    keep = history.shape[1]
+    n = points.shape[1]
+    if n >= keep:
+        history[rows] = points[:, n - keep:]
+    else:
+        history[rows, :keep - n] = history[rows, n:]
+        history[rows, keep - n:] = points
+    lengths[rows] = np.minimum(lengths[rows], keep) + n
+
+
+def _measure_many(params, excitation, period, points, settled_after, cycles, n_threads):
+    """:func:`measure_signature` of every settled state (``period > 0``), one batch per ``k``."""
+    from ..batch import simulate_many
+
+    out: list[MotionSignature | None] = [None] * period.size
+    for k in np.unique(period[period > 0]).tolist():
+        idx = np.flatnonzero(period == k)
         n_run = k * cycles
-        starts = np.array([full_state(np.asarray(settled[i][1], dtype=float)) for i in idx])
-        r = simulate_many(params, excitation, starts, transient_periods=0, periods=n_run,
-                          strobe="all", n_threads=n_threads)
-        for j, i in enumerate(idx):
-            if not r.success[j]:
+        r = simulate_many(params, excitation, full_state(points[idx]), transient_periods=0,
+                          periods=n_run, strobe="all", n_threads=n_threads)
+        cycle_points = bounded_coordinates(r.strobe[:, :k])
+        columns = zip(idx.tolist(), r.success.tolist(), r.impacts_forward.tolist(),
+                      r.impacts_backward.tolist(), r.stick_phases.tolist(),
+                      r.average_velocity.tolist(), r.stuck_fraction.tolist(), strict=True)
+        for j, (i, ok, fwd, bwd, stick, v, stuck) in enumerate(columns):
+            if not ok:
                 continue
-            pts = bounded_coordinates(r.strobe[j][:k])
             out[i] = MotionSignature(
                 period=k,
-                forward_impacts=int(r.impacts_forward[j]) / n_run,
-                backward_impacts=int(r.impacts_backward[j]) / n_run,
-                stick_phases=int(r.stick_phases[j]) / n_run,
-                average_velocity=float(r.average_velocity[j]),
-                cycle=_canonical_cycle(pts),
-                stuck_fraction=float(r.stuck_fraction[j]),
-                periods_run=settled[i][2] + k * cycles,
+                forward_impacts=fwd / n_run,
+                backward_impacts=bwd / n_run,
+                stick_phases=stick / n_run,
+                average_velocity=v,
+                cycle=(cycle_points[j].copy() if k == 1
+                       else _canonical_cycle(cycle_points[j])),
+                stuck_fraction=stuck,
+                periods_run=int(settled_after[i]) + k * cycles,
             )
     return out
