@@ -10,10 +10,11 @@ forward first), so the labels depend on the attractors and not on the grid.
 Initial conditions that do not settle within the horizon get label ``-1``.
 
 Blocks of :data:`BASIN_BLOCK` grid points are the tasks of
-:func:`vibrocapsule.executor.run_tasks` (local processes or a Dask
-cluster, resumable from a checkpoint file); each block settles in compiled
-batches (:func:`~vibrocapsule.analysis.signature.motion_signatures_many`), with
-the same signatures as one :func:`motion_signature` per point.
+:func:`vibrocapsule.executor.run_tasks` (in this process on the threads of the
+parallel kernel, or on a Dask cluster; resumable from a checkpoint file); each
+block settles in compiled batches
+(:func:`~vibrocapsule.analysis.signature.motion_signatures_many`), with the same
+signatures as one :func:`motion_signature` per point.
 
 Examples
 --------
@@ -37,6 +38,7 @@ import numpy as np
 from ..errors import ParameterError
 from ..executor import run_tasks, study_key
 from ..parameters import CapsuleParameters, PWMExcitation
+from ..simulation import check_count
 from .periodicity import DEFAULT_MAX_PERIOD, DEFAULT_TOLERANCE
 from .poincare import BOUNDED_NAMES, COORDINATE_NAMES, STATE_NAMES, state_scales
 from .signature import (
@@ -129,8 +131,10 @@ def _classify_one(state, *, params, excitation, options):
 
 
 #: Initial conditions per task: each block settles in compiled batches
-#: (:func:`~vibrocapsule.analysis.signature.motion_signatures_many`).
-BASIN_BLOCK = 256
+#: (:func:`~vibrocapsule.analysis.signature.motion_signatures_many`) on the threads of
+#: the parallel kernel; large enough that the rounds' fixed costs and the threads' idle
+#: time in a round's last runs stay small (see docs/throughput.md).
+BASIN_BLOCK = 1024
 
 
 def _classify_block(states, *, params, excitation, options, n_threads=None):
@@ -404,8 +408,9 @@ def basins_of_attraction(
     match_tol : float, default 1e-3
         Normalised distance of cycle points of the same attractor.
     n_workers, client, checkpoint, progress
-        Local processes (default all cores), a Dask client, a resumable checkpoint
-        file (blocks of :data:`BASIN_BLOCK` points), a progress bar.
+        Threads of the compiled batches in this process (default all cores), a Dask
+        client (one block per task, on one thread), a resumable checkpoint file
+        (blocks of :data:`BASIN_BLOCK` points), a progress bar.
 
     Returns
     -------
@@ -424,15 +429,17 @@ def basins_of_attraction(
     options = {"transient": int(transient), "horizon": int(horizon), "chunk": int(chunk),
                "tol": float(tol), "max_period": int(max_period)}
     flat = states.reshape(-1, 4)
-    # blocks of initial states, each settled in compiled batches on one thread; the blocks
-    # run on n_workers processes (or Dask workers), since settling also tests every state
-    # for a period in Python, which threads would serialise
+    # blocks of initial states, each settled in compiled batches: without a Dask client in
+    # this process on n_workers threads of the parallel kernel (the period test is compiled
+    # too, so there is little Python left to serialise), with one a Dask task on one thread
+    if n_workers is not None:
+        check_count("n_workers", n_workers, 1)
     tasks = [flat[i:i + BASIN_BLOCK] for i in range(0, flat.shape[0], BASIN_BLOCK)]
     func = functools.partial(_classify_block, params=params, excitation=excitation,
-                             options=options, n_threads=1)
+                             options=options, n_threads=1 if client is not None else n_workers)
     key = study_key(("basins", params.to_dict(), [excitation.P_d, excitation.f, excitation.D],
                      x, y, xs.tolist(), ys.tolist(), base.tolist(), options, BASIN_BLOCK))
-    blocks = run_tasks(func, tasks, n_workers=n_workers, client=client,
+    blocks = run_tasks(func, tasks, n_workers=1 if client is None else None, client=client,
                        checkpoint=checkpoint, progress=progress, chunk_size=1, key=key,
                        desc="basins")
     signatures = [sig for block in blocks for sig in block]
