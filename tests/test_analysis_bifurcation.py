@@ -141,3 +141,23 @@ def test_batched_values_equal_one_point_per_value():
         assert set(rec) == set(want)
         for k, w in want.items():
             assert np.array_equal(rec[k], w, equal_nan=True), k
+
+
+def test_batched_periods_equal_one_point_per_value_across_the_flip():
+    """The block's one compiled period test gives diagram_point's periods on a duty sweep
+    of Case 2 through Fig. 10's period-2 window (k = 2 confirmed, the flip transient at
+    D = 0.4737 not), with per-value scales (a frequency value changes them)."""
+    from vibrocapsule.analysis.bifurcation import diagram_point, diagram_points_block
+
+    case2, exc = get_preset("case2"), PWMExcitation(P_d=0.2758, f=18.5, D=0.4)
+    options = {"transient": 100, "samples": 32, "tol": 1e-6, "max_period": 16}
+    for name, values in (("D", (0.3, 0.465, 0.47, 0.4737, 0.5)), ("f", (12.0, 18.5))):
+        got = diagram_points_block(values, params=case2, excitation=exc, name=name,
+                                   initial_state=(0.0, 0.0, 0.0, 0.0), options=options)
+        want = []
+        for v in values:
+            p, e = apply_parameter(case2, exc, name, v)
+            want.append(diagram_point(p, e, np.zeros(4), **options)["period"])
+        assert [rec["period"] for rec in got] == want
+        if name == "D":
+            assert 2 in want and 1 in want and 0 in want

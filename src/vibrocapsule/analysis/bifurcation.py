@@ -107,9 +107,18 @@ def diagram_points_block(values, *, params, excitation, name, initial_state, opt
                   n_threads=None):
     """Task (not following): a block of parameter values in one compiled batch.
 
-    The records of :func:`diagram_point` for each value from ``initial_state``, bit for bit.
+    The records of :func:`diagram_point` for each value from ``initial_state``, bit for bit;
+    the periods of the whole block come from one call of the compiled
+    :func:`~vibrocapsule.core.periodicity.confirmed_periods`.
     """
     from ..batch import pack_excitations, pack_parameters, simulate_many
+    from ..core.periodicity import confirmed_periods
+    from .periodicity import (
+        DEFAULT_CONFIRM_LAG,
+        DEFAULT_MIN_CHECKS,
+        DEFAULT_REPEATS,
+        check_period_test_options,
+    )
 
     transient, samples = options["transient"], options["samples"]
     inputs = [apply_parameter(params, excitation, name, v) for v in values]
@@ -117,20 +126,27 @@ def diagram_points_block(values, *, params, excitation, name, initial_state, opt
                       pack_excitations([e for _, e in inputs]),
                       np.asarray(initial_state, dtype=float), transient_periods=transient,
                       periods=samples, strobe="all", n_threads=n_threads)
+    # the period test of every successful run in one compiled call (as confirmed_period)
+    pts = bounded_coordinates(r.strobe)
+    scales = np.array([state_scales(p, e) for p, e in inputs]).reshape(-1, 3)
+    period = np.zeros(len(inputs), dtype=np.int64)
+    check_period_test_options(options["tol"], options["max_period"], DEFAULT_REPEATS,
+                        DEFAULT_MIN_CHECKS)
+    confirmed_periods(pts, np.full(len(inputs), pts.shape[1], dtype=np.int64),
+                      np.flatnonzero(r.success).astype(np.int64), scales,
+                      float(options["tol"]), int(options["max_period"]), DEFAULT_REPEATS,
+                      DEFAULT_MIN_CHECKS, DEFAULT_CONFIRM_LAG, period)
     out = []
-    for j, (p, e) in enumerate(inputs):
+    for j in range(len(inputs)):
         if not r.success[j]:
             out.append({"ok": False, "samples": np.full((samples, 3), np.nan), "period": 0,
                         "average_velocity": np.nan, "forward": np.nan, "backward": np.nan,
                         "stick": np.nan, "stuck_fraction": np.nan})
             continue
-        pts = bounded_coordinates(r.strobe[j])
-        k = confirmed_period(pts, scales=state_scales(p, e), tol=options["tol"],
-                             max_period=options["max_period"])
         out.append({
             "ok": True,
-            "samples": pts[transient + 1:transient + samples + 1],
-            "period": k,
+            "samples": pts[j, transient + 1:transient + samples + 1].copy(),
+            "period": int(period[j]),
             "average_velocity": float(r.average_velocity[j]),
             "forward": int(r.impacts_forward[j]) / samples,
             "backward": int(r.impacts_backward[j]) / samples,

@@ -43,8 +43,8 @@ DEFAULT_MIN_CHECKS = 4
 DEFAULT_CONFIRM_LAG = 50
 __all__ = [
     "DEFAULT_CONFIRM_LAG", "DEFAULT_MAX_PERIOD", "DEFAULT_MIN_CHECKS", "DEFAULT_REPEATS",
-    "DEFAULT_TOLERANCE", "DRIFT_RTOL", "confirmed_period", "cycle_mismatch", "detect_period",
-    "period_of_result", "required_samples",
+    "DEFAULT_TOLERANCE", "DRIFT_RTOL", "check_period_test_options", "confirmed_period",
+    "cycle_mismatch", "detect_period", "period_of_result", "required_samples",
 ]
 
 
@@ -60,8 +60,14 @@ def _check_count(name: str, value, minimum: int) -> int:
     return int(value)
 
 
-def _check_test_options(tol, max_period, repeats, min_checks) -> tuple[float, int, int, int]:
-    """Validated ``(tol, max_period, repeats, min_checks)`` of the period test."""
+def check_period_test_options(tol, max_period, repeats, min_checks) -> tuple[float, int, int, int]:
+    """Validated ``(tol, max_period, repeats, min_checks)`` of the period test.
+
+    Raises
+    ------
+    ParameterError
+        If ``tol`` is not > 0, ``max_period < 1``, or no sample pairs would be compared.
+    """
     if not tol > 0:
         raise ParameterError(f"`tol` must be > 0; got {tol!r}")
     if int(max_period) < 1:
@@ -99,7 +105,7 @@ def cycle_mismatch(points, k: int, *, scales=None, repeats: int = DEFAULT_REPEAT
     :func:`vibrocapsule.core.periodicity.cycle_mismatch`.
     """
     k = _check_count("k", k, 1)
-    _check_test_options(1.0, 1, repeats, min_checks)
+    check_period_test_options(1.0, 1, repeats, min_checks)
     y, s = _as_samples(points, scales)
     return float(kernels.cycle_mismatch(y, s, k, int(repeats), int(min_checks)))
 
@@ -145,7 +151,7 @@ def detect_period(
     Computed by the compiled :func:`vibrocapsule.core.periodicity.detected_periods`
     (which tests many histories in one call).
     """
-    tol, max_period, repeats, min_checks = _check_test_options(tol, max_period, repeats,
+    tol, max_period, repeats, min_checks = check_period_test_options(tol, max_period, repeats,
                                                                min_checks)
     history, lengths, s = _one_history(points, scales)
     out = np.zeros(1, dtype=np.int64)
@@ -196,7 +202,7 @@ def confirmed_period(
     which :func:`~vibrocapsule.analysis.signature.motion_signatures_many` calls once
     per settling round for all its runs.
     """
-    tol, max_period, repeats, min_checks = _check_test_options(tol, max_period, repeats,
+    tol, max_period, repeats, min_checks = check_period_test_options(tol, max_period, repeats,
                                                                min_checks)
     lag = _check_count("lag", lag, 0)
     history, lengths, s = _one_history(points, scales)
