@@ -244,3 +244,17 @@ def test_catalogue_index_many_equals_index_one_at_a_time():
     for a, b in zip(one.signatures, many.signatures, strict=True):
         assert a is b or (a.counts == b.counts and np.array_equal(a.cycle, b.cycle))
     assert AttractorCatalogue(scales).index_many([None, None]).tolist() == [-1, -1]
+
+
+def test_block_dealt_to_threads_gives_the_signatures_of_one_thread():
+    from vibrocapsule.analysis.basins import _classify_block
+
+    states = plane_states("X_r", np.linspace(-2e-3, 3e-3, 4), "V_r", [-0.1, 0.0, 0.1])
+    options = {"transient": 20, "horizon": 120, "chunk": 20}
+    one = _classify_block(states.reshape(-1, 4), params=CASE1, excitation=FIG8,
+                          options=options, n_threads=1)
+    three = _classify_block(states.reshape(-1, 4), params=CASE1, excitation=FIG8,
+                            options=options, n_threads=3)
+    for got, want in zip(three, one, strict=True):
+        _same_signature(got, want)
+    assert {s.kind for s in one} == {"forward", "stationary"}

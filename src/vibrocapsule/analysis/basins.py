@@ -138,9 +138,34 @@ BASIN_BLOCK = 1024
 
 
 def _classify_block(states, *, params, excitation, options, n_threads=None):
-    """Worker: the signatures of a block of initial states (one list per block)."""
-    return motion_signatures_many(params, excitation, np.asarray(states, dtype=float),
-                                  n_threads=n_threads, **options)
+    """Worker: the signatures of a block of initial states (one list per block).
+
+    The block is dealt into ``n_threads`` interleaved parts (default all cores), each
+    settled by :func:`motion_signatures_many` on one thread of its own: the compiled
+    kernels release the GIL, so the parts run in parallel and the little Python of
+    one part's rounds overlaps the kernels of the others, with no barrier between the
+    parts' rounds. Signatures do not depend on the parts (each state's runs are its own).
+    """
+    from concurrent.futures import ThreadPoolExecutor
+
+    from ..executor import available_cores
+
+    states = np.asarray(states, dtype=float).reshape(-1, 4)
+    n = states.shape[0]
+    threads = max(1, min(available_cores() if n_threads is None else int(n_threads), n))
+    if threads == 1:
+        return motion_signatures_many(params, excitation, states, n_threads=1, **options)
+    parts = [np.arange(j, n, threads) for j in range(threads)]
+
+    def settle_part(idx):
+        return motion_signatures_many(params, excitation, states[idx], n_threads=1, **options)
+
+    out: list[MotionSignature | None] = [None] * n
+    with ThreadPoolExecutor(max_workers=threads) as pool:
+        for idx, sigs in zip(parts, pool.map(settle_part, parts), strict=True):
+            for i, sig in zip(idx.tolist(), sigs, strict=True):
+                out[i] = sig
+    return out
 
 
 @dataclass(frozen=True)
