@@ -45,6 +45,7 @@ from vibrocapsule.analysis.poincare import bounded_coordinates, full_state, stat
 from vibrocapsule.analysis.signature import (
     AttractorCatalogue,
     MotionSignature,
+    SignatureTable,
     _canonical_cycle,
 )
 from vibrocapsule.executor import run_tasks
@@ -200,9 +201,8 @@ def after_on_processes(resolution, workers):
     func = functools.partial(basins._classify_block, params=PARAMS, excitation=FIG8,
                              options=OPTIONS, n_threads=1)
     blocks = run_tasks(func, tasks, n_workers=workers, chunk_size=1, progress=False)
-    sigs = [s for b in blocks for s in b]
-    b = basins.assemble_basins(PARAMS, FIG8, "X_r", "V_r", xs, ys, sigs, np.zeros(4),
-                               OPTIONS)
+    b = basins.assemble_basins(PARAMS, FIG8, "X_r", "V_r", xs, ys,
+                               SignatureTable.concatenate(blocks), np.zeros(4), OPTIONS)
     return b.labels, b.periods_run
 
 

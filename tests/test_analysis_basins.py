@@ -252,9 +252,35 @@ def test_block_dealt_to_threads_gives_the_signatures_of_one_thread():
     states = plane_states("X_r", np.linspace(-2e-3, 3e-3, 4), "V_r", [-0.1, 0.0, 0.1])
     options = {"transient": 20, "horizon": 120, "chunk": 20}
     one = _classify_block(states.reshape(-1, 4), params=CASE1, excitation=FIG8,
-                          options=options, n_threads=1)
+                          options=options, n_threads=1).signatures()
     three = _classify_block(states.reshape(-1, 4), params=CASE1, excitation=FIG8,
-                            options=options, n_threads=3)
+                            options=options, n_threads=3).signatures()
     for got, want in zip(three, one, strict=True):
         _same_signature(got, want)
     assert {s.kind for s in one} == {"forward", "stationary"}
+
+
+def test_signature_table_round_trips_lists_blocks_and_checkpoints():
+    from vibrocapsule.analysis.signature import MotionSignature, SignatureTable
+    from vibrocapsule.executor import decode_value, encode_value
+
+    one = MotionSignature(1, 1.0, 1.0, 1.0, 1.86e-3, np.array([[1e-3, 0.05, 0.01]]),
+                          0.25, 52)
+    two = MotionSignature(2, 0.5, 0.0, 1.5, -2e-4, np.array([[1e-3, 0.1, 0.0],
+                                                             [2e-3, -0.1, 0.0]]), 0.5, 104)
+    a = SignatureTable.from_signatures([one, None])
+    b = SignatureTable.from_signatures([two])
+    both = SignatureTable.concatenate([a, b])
+    assert both.cycle.shape == (3, 2, 3)
+    for table in (both, decode_value(encode_value(both))):
+        got = table.signatures()
+        assert got[1] is None and table.signature(1) is None
+        for want, sig in ((one, got[0]), (two, got[2]), (one, table.signature(0)),
+                          (two, table.signature(2))):
+            assert sig.counts == want.counts and sig.periods_run == want.periods_run
+            assert (sig.average_velocity, sig.stuck_fraction) == (want.average_velocity,
+                                                                  want.stuck_fraction)
+            assert np.array_equal(sig.cycle, want.cycle)
+            assert type(sig.period) is int and type(sig.average_velocity) is float
+    assert [s is None for s in both.select([2, 1, 0]).signatures()] == [False, True, False]
+    assert both.select([2]).signature(0).period == 2

@@ -10,10 +10,10 @@ forward first), so the labels depend on the attractors and not on the grid.
 Initial conditions that do not settle within the horizon get label ``-1``.
 
 Blocks of :data:`BASIN_BLOCK` grid points are the tasks of
-:func:`vibrocapsule.executor.run_tasks` (in this process on the threads of the
-parallel kernel, or on a Dask cluster; resumable from a checkpoint file); each
-block settles in compiled batches
-(:func:`~vibrocapsule.analysis.signature.motion_signatures_many`), with the same
+:func:`vibrocapsule.executor.run_tasks` (in this process, each block dealt to
+``n_workers`` threads, or one block per task on a Dask cluster; resumable from a
+checkpoint file); each block settles in compiled batches
+(:func:`~vibrocapsule.analysis.signature.motion_signature_table`), with the same
 signatures as one :func:`motion_signature` per point.
 
 Examples
@@ -48,9 +48,10 @@ from .signature import (
     DEFAULT_TRANSIENT,
     AttractorCatalogue,
     MotionSignature,
+    SignatureTable,
     check_settle_options,
     motion_signature,
-    motion_signatures_many,
+    motion_signature_table,
 )
 
 #: Default number of grid points per axis.
@@ -131,17 +132,17 @@ def _classify_one(state, *, params, excitation, options):
 
 
 #: Initial conditions per task: each block settles in compiled batches
-#: (:func:`~vibrocapsule.analysis.signature.motion_signatures_many`) on the threads of
-#: the parallel kernel; large enough that the rounds' fixed costs and the threads' idle
-#: time in a round's last runs stay small (see docs/throughput.md).
+#: (:func:`~vibrocapsule.analysis.signature.motion_signature_table`), dealt to threads;
+#: large enough that the rounds' fixed costs and the threads' waits at the end of each
+#: block stay small, small enough for a checkpoint and Dask (see docs/throughput.md).
 BASIN_BLOCK = 1024
 
 
 def _classify_block(states, *, params, excitation, options, n_threads=None):
-    """Worker: the signatures of a block of initial states (one list per block).
+    """Worker: the :class:`SignatureTable` of a block of initial states.
 
     The block is dealt into ``n_threads`` interleaved parts (default all cores), each
-    settled by :func:`motion_signatures_many` on one thread of its own: the compiled
+    settled by :func:`motion_signature_table` on one thread of its own: the compiled
     kernels release the GIL, so the parts run in parallel and the little Python of
     one part's rounds overlaps the kernels of the others, with no barrier between the
     parts' rounds. Signatures do not depend on the parts (each state's runs are its own).
@@ -154,18 +155,15 @@ def _classify_block(states, *, params, excitation, options, n_threads=None):
     n = states.shape[0]
     threads = max(1, min(available_cores() if n_threads is None else int(n_threads), n))
     if threads == 1:
-        return motion_signatures_many(params, excitation, states, n_threads=1, **options)
+        return motion_signature_table(params, excitation, states, n_threads=1, **options)
     parts = [np.arange(j, n, threads) for j in range(threads)]
 
     def settle_part(idx):
-        return motion_signatures_many(params, excitation, states[idx], n_threads=1, **options)
+        return motion_signature_table(params, excitation, states[idx], n_threads=1, **options)
 
-    out: list[MotionSignature | None] = [None] * n
     with ThreadPoolExecutor(max_workers=threads) as pool:
-        for idx, sigs in zip(parts, pool.map(settle_part, parts), strict=True):
-            for i, sig in zip(idx.tolist(), sigs, strict=True):
-                out[i] = sig
-    return out
+        tables = list(pool.map(settle_part, parts))
+    return SignatureTable.concatenate(tables).select(np.argsort(np.concatenate(parts)))
 
 
 @dataclass(frozen=True)
@@ -467,16 +465,21 @@ def basins_of_attraction(
     blocks = run_tasks(func, tasks, n_workers=1 if client is None else None, client=client,
                        checkpoint=checkpoint, progress=progress, chunk_size=1, key=key,
                        desc="basins")
-    signatures = [sig for block in blocks for sig in block]
-    return assemble_basins(params, excitation, x, y, xs, ys, signatures, base, options,
-                           match_tol=match_tol)
+    return assemble_basins(params, excitation, x, y, xs, ys, SignatureTable.concatenate(blocks),
+                           base, options, match_tol=match_tol)
 
 
 def assemble_basins(params, excitation, x, y, xs, ys, signatures, base, options, *,
                     match_tol: float = DEFAULT_MATCH_TOLERANCE) -> BasinResult:
-    """Match the settled signatures of a grid into labelled attractors."""
+    """Match the settled signatures of a grid into labelled attractors.
+
+    ``signatures`` is a list of :class:`MotionSignature` or ``None`` (unsettled), one
+    per grid point in row-major order, or their :class:`SignatureTable`.
+    """
+    table = (signatures if isinstance(signatures, SignatureTable)
+             else SignatureTable.from_signatures(signatures))
     catalogue = AttractorCatalogue(state_scales(params, excitation), tol=match_tol)
-    raw = catalogue.index_many(signatures)
+    raw = catalogue.index_many(table)
     perm = catalogue.relabel()
     labels = np.where(raw >= 0, perm[np.maximum(raw, 0)] if perm.size else -1, -1)
     labels = labels.reshape(len(ys), len(xs))
@@ -486,7 +489,7 @@ def assemble_basins(params, excitation, x, y, xs, ys, signatures, base, options,
         count = int(np.sum(labels == lab))
         attractors.append(Attractor(lab, sig, count / total if total else 0.0, count))
     horizon = int(options.get("horizon", 0))
-    periods = np.array([horizon if s is None else s.periods_run for s in signatures],
-                       dtype=np.int64).reshape(labels.shape)
+    periods = np.where(table.period > 0, table.periods_run, horizon).astype(np.int64)
+    periods = periods.reshape(labels.shape)
     return BasinResult(params, excitation, x, y, np.asarray(xs), np.asarray(ys), labels,
                        attractors, np.asarray(base, dtype=float), dict(options), periods)

@@ -175,6 +175,113 @@ class MotionSignature:
         }
 
 
+@checkpoint_type
+@dataclass(frozen=True)
+class SignatureTable:
+    """The signatures of many settled runs, as arrays (one row per initial state).
+
+    What :func:`motion_signature_table` returns and the blocks of
+    :func:`~vibrocapsule.analysis.basins.basins_of_attraction` exchange: the same
+    numbers as a list of :class:`MotionSignature` (``None`` where ``period`` is
+    0), without a Python object per state. :meth:`signature` builds one.
+
+    Attributes
+    ----------
+    period : ndarray of int64, shape (N,)
+        ``k``; 0 for a run that did not settle or failed.
+    forward_impacts, backward_impacts, stick_phases, average_velocity, stuck_fraction
+        ndarray, shape (N,): the fields of :class:`MotionSignature` (NaN where
+        ``period`` is 0). [1/period, m/s, -]
+    cycle : ndarray, shape (N, k_max, 3)
+        The first ``period[i]`` rows of ``cycle[i]`` are the cycle (NaN after).
+        [m, m/s, m/s]
+    periods_run : ndarray of int64, shape (N,)
+        Periods simulated (0 where ``period`` is 0).
+    """
+
+    period: np.ndarray
+    forward_impacts: np.ndarray
+    backward_impacts: np.ndarray
+    stick_phases: np.ndarray
+    average_velocity: np.ndarray
+    stuck_fraction: np.ndarray
+    cycle: np.ndarray
+    periods_run: np.ndarray
+
+    _SCALARS = ("forward_impacts", "backward_impacts", "stick_phases", "average_velocity",
+                "stuck_fraction")
+
+    def __len__(self) -> int:
+        return int(self.period.size)
+
+    @classmethod
+    def empty(cls, n: int, k_max: int = 1) -> SignatureTable:
+        """``n`` rows without a signature."""
+        nan = np.full(n, np.nan)
+        return cls(np.zeros(n, dtype=np.int64), *(nan.copy() for _ in cls._SCALARS),
+                   np.full((n, max(int(k_max), 1), 3), np.nan), np.zeros(n, dtype=np.int64))
+
+    @classmethod
+    def from_signatures(cls, signatures) -> SignatureTable:
+        """The table of a list of :class:`MotionSignature` or ``None``."""
+        sigs = list(signatures)
+        k_max = max([s.period for s in sigs if s is not None], default=1)
+        out = cls.empty(len(sigs), k_max)
+        for i, sig in enumerate(sigs):
+            if sig is None:
+                continue
+            out.period[i] = sig.period
+            for name in cls._SCALARS:
+                getattr(out, name)[i] = getattr(sig, name)
+            out.cycle[i, :sig.period] = sig.cycle
+            out.periods_run[i] = sig.periods_run
+        return out
+
+    @classmethod
+    def concatenate(cls, tables) -> SignatureTable:
+        """The rows of ``tables`` one after the other."""
+        tables = list(tables)
+        if not tables:
+            return cls.empty(0)
+        k_max = max(t.cycle.shape[1] for t in tables)
+        cycle = np.full((sum(len(t) for t in tables), k_max, 3), np.nan)
+        start = 0
+        for t in tables:
+            cycle[start:start + len(t), :t.cycle.shape[1]] = t.cycle
+            start += len(t)
+        return cls(np.concatenate([t.period for t in tables]),
+                   *(np.concatenate([getattr(t, name) for t in tables])
+                     for name in cls._SCALARS),
+                   cycle, np.concatenate([t.periods_run for t in tables]))
+
+    def select(self, index) -> SignatureTable:
+        """The rows ``index`` (an integer array), in that order."""
+        index = np.asarray(index, dtype=np.int64)
+        return SignatureTable(self.period[index],
+                              *(getattr(self, name)[index] for name in self._SCALARS),
+                              self.cycle[index], self.periods_run[index])
+
+    def signature(self, i: int) -> MotionSignature | None:
+        """Row ``i`` as a :class:`MotionSignature` (``None`` without a period)."""
+        k = int(self.period[i])
+        if k == 0:
+            return None
+        return MotionSignature(k, *(float(getattr(self, name)[i]) for name in self._SCALARS[:4]),
+                               cycle=self.cycle[i, :k].copy(),
+                               stuck_fraction=float(self.stuck_fraction[i]),
+                               periods_run=int(self.periods_run[i]))
+
+    def signatures(self) -> list[MotionSignature | None]:
+        """Every row as :meth:`signature` does."""
+        columns = zip(self.period.tolist(), self.forward_impacts.tolist(),
+                      self.backward_impacts.tolist(), self.stick_phases.tolist(),
+                      self.average_velocity.tolist(), self.stuck_fraction.tolist(),
+                      self.periods_run.tolist(), strict=True)
+        return [None if k == 0 else
+                MotionSignature(k, fwd, bwd, stick, v, self.cycle[i, :k].copy(), stuck, run)
+                for i, (k, fwd, bwd, stick, v, stuck, run) in enumerate(columns)]
+
+
 def _canonical_cycle(points: np.ndarray) -> np.ndarray:
     k = points.shape[0]
     order = np.lexsort((points[:, 1], points[:, 0]))
@@ -362,32 +469,26 @@ class AttractorCatalogue:
     def index_many(self, signatures) -> np.ndarray:
         """``[self.index(s) for s in signatures]``, on arrays.
 
-        Instead of matching each signature against the known attractors in turn,
-        each known attractor (in order) takes every still unmatched signature that
-        :meth:`MotionSignature.matches` it, tested on all of them at once; the first
-        signature left over is a new attractor, and so on. A signature is therefore
-        given the first known attractor it matches, as by :meth:`index` one at a
-        time (an attractor is always found before the signatures after its first),
-        with the same floating-point operations, so the labels are the same.
+        ``signatures`` is a list of :class:`MotionSignature` or ``None``, or a
+        :class:`SignatureTable`. Instead of matching each signature against the
+        known attractors in turn, each known attractor (in order) takes every still
+        unmatched signature that :meth:`MotionSignature.matches` it, tested on all
+        of them at once; the first signature left over is a new attractor, and so
+        on. A signature is therefore given the first known attractor it matches,
+        as by :meth:`index` one at a time (an attractor is always found before the
+        signatures after its first), with the same floating-point operations, so
+        the labels are the same.
         """
-        labels = np.full(len(signatures), -1, dtype=np.int64)
-        pending = np.array([i for i, s in enumerate(signatures) if s is not None],
-                           dtype=np.int64)
-        if not pending.size:
-            return labels
-        sigs = [signatures[i] for i in pending.tolist()]
-        k = np.array([s.period for s in sigs], dtype=np.int64)
-        rates = np.array([(s.forward_impacts, s.backward_impacts, s.stick_phases)
-                          for s in sigs], dtype=float).reshape(-1, 3)
-        counts = np.column_stack([k, np.rint(rates * k[:, None]).astype(np.int64)])
-        velocity = np.array([s.average_velocity for s in sigs], dtype=float)
-        group = {int(p): np.flatnonzero(k == p) for p in np.unique(k)}
-        cycles = {p: np.stack([sigs[j].cycle for j in idx.tolist()]) / self.scales
-                  for p, idx in group.items()}
-        position = np.empty(k.size, dtype=np.int64)  # index of each in its period group
-        for idx in group.values():
-            position[idx] = np.arange(idx.size)
-        unmatched = np.ones(k.size, dtype=bool)
+        table = (signatures if isinstance(signatures, SignatureTable)
+                 else SignatureTable.from_signatures(signatures))
+        labels = np.full(len(table), -1, dtype=np.int64)
+        k = table.period
+        rates = np.column_stack([table.forward_impacts, table.backward_impacts,
+                                 table.stick_phases])
+        with np.errstate(invalid="ignore"):  # NaN rows (no signature) are never candidates
+            counts = np.column_stack([k, np.rint(rates * k[:, None]).astype(np.int64)])
+        velocity = table.average_velocity
+        unmatched = k > 0
 
         def take(label: int, known: MotionSignature) -> None:
             cand = unmatched & np.all(counts == np.array(known.counts), axis=1)
@@ -396,28 +497,28 @@ class AttractorCatalogue:
             a, b = abs(known.average_velocity), np.abs(velocity[cand])
             dv = np.abs(known.average_velocity - velocity[cand])
             near = ~(dv > VELOCITY_ATOL + VELOCITY_RTOL * np.where(b > a, b, a))
-            cand[np.flatnonzero(cand)[~near]] = False
-            if not cand.any():
+            which = np.flatnonzero(cand)[near]
+            if not which.size:
                 return
-            which = np.flatnonzero(cand)
             x = known.cycle / self.scales
-            y = cycles[known.period][position[which]]
+            y = table.cycle[which, :known.period] / self.scales
             d = np.max(np.abs(x[None, :, None, :] - y[:, None, :, :]), axis=-1)
             close = np.all(d.min(axis=2) <= self.tol, axis=1) \
                 & np.all(d.min(axis=1) <= self.tol, axis=1)
             hit = which[close]
-            labels[pending[hit]] = label
+            labels[hit] = label
             unmatched[hit] = False
 
         for label, known in enumerate(list(self.signatures)):
             take(label, known)
         while unmatched.any():
             first = int(np.argmax(unmatched))
-            self.signatures.append(sigs[first])
+            sig = table.signature(first)
+            self.signatures.append(sig)
             label = len(self.signatures) - 1
-            labels[pending[first]] = label
+            labels[first] = label
             unmatched[first] = False
-            take(label, sigs[first])
+            take(label, sig)
         return labels
 
     def relabel(self) -> np.ndarray:
@@ -446,15 +547,9 @@ def motion_signatures_many(
 ) -> list[MotionSignature | None]:
     """:func:`motion_signature` of many initial states, in compiled batches.
 
-    The states settle in lockstep: every round runs all the unsettled ones for
-    the same number of periods in one :func:`~vibrocapsule.batch.simulate_many`
-    call, appends their stroboscopic points ``(X_r, V_r, V_c)`` to one history
-    buffer ``(N, keep, 3)`` and tests all of them for a period in one call of
-    the compiled :func:`~vibrocapsule.core.periodicity.confirmed_periods`, exactly
-    as :func:`settle` does for one state (there is no Python per state per
-    round); the settled cycles are then measured in one call per period ``k``.
-    Every run is the one :func:`motion_signature` would make, so the signatures
-    are identical to it, state by state.
+    The signatures of :func:`motion_signature_table` as a list (``None`` for the
+    states that did not settle): identical to :func:`motion_signature`, state by
+    state.
 
     Parameters
     ----------
@@ -465,6 +560,32 @@ def motion_signatures_many(
         Threads of the compiled batch (default all cores).
     **settle_options
         As for :func:`motion_signature`.
+    """
+    return motion_signature_table(params, excitation, initial_states, n_threads=n_threads,
+                                  **settle_options).signatures()
+
+
+def motion_signature_table(
+    params: CapsuleParameters,
+    excitation: PWMExcitation,
+    initial_states,
+    *,
+    n_threads: int | None = None,
+    **settle_options,
+) -> SignatureTable:
+    """The signatures of many initial states as a :class:`SignatureTable`.
+
+    The states settle in lockstep: every round runs all the unsettled ones for
+    the same number of periods in one :func:`~vibrocapsule.batch.simulate_many`
+    call, appends their stroboscopic points ``(X_r, V_r, V_c)`` to one history
+    buffer ``(N, keep, 3)`` and tests all of them for a period in one call of
+    the compiled :func:`~vibrocapsule.core.periodicity.confirmed_periods`, exactly
+    as :func:`settle` does for one state (there is no Python per state per
+    round); the settled cycles are then measured in one call per period ``k``.
+    Every run is the one :func:`motion_signature` would make, so row ``i`` is
+    the signature of :func:`motion_signature` for state ``i``.
+
+    Parameters are those of :func:`motion_signatures_many`.
     """
     from ..batch import simulate_many
     from ..core.periodicity import confirmed_periods
@@ -509,8 +630,8 @@ def motion_signatures_many(
         active = rows[~found] if done < horizon else rows[:0]
         current[active] = full_state(history[active, -1])
         n = int(chunk)
-    return _measure_many(params, excitation, period, history[:, -1], settled_after, cycles,
-                         n_threads)
+    return _measure_table(params, excitation, period, history[:, -1], settled_after, cycles,
+                          n_threads)
 
 
 def _append_history(history, lengths, rows, points) -> None:
@@ -530,32 +651,36 @@ def _append_history(history, lengths, rows, points) -> None:
     lengths[rows] = np.minimum(lengths[rows], keep) + n
 
 
-def _measure_many(params, excitation, period, points, settled_after, cycles, n_threads):
-    """:func:`measure_signature` of every settled state (``period > 0``), one batch per ``k``."""
+def _measure_table(params, excitation, period, points, settled_after, cycles,
+                   n_threads) -> SignatureTable:
+    """:func:`measure_signature` of every settled state (``period > 0``), one batch per ``k``.
+
+    The numbers are those of :func:`measure_signature`: integer counts divided by the
+    periods run (exact integers in float64, so the same quotient), the cycle points
+    rotated by :func:`_canonical_cycle` (the identity for ``k = 1``).
+    """
     from ..batch import simulate_many
 
-    out: list[MotionSignature | None] = [None] * period.size
-    for k in np.unique(period[period > 0]).tolist():
+    ks = np.unique(period[period > 0]).tolist()
+    out = SignatureTable.empty(period.size, max(ks, default=1))
+    for k in ks:
         idx = np.flatnonzero(period == k)
         n_run = k * cycles
         r = simulate_many(params, excitation, full_state(points[idx]), transient_periods=0,
                           periods=n_run, strobe="all", n_threads=n_threads)
-        cycle_points = bounded_coordinates(r.strobe[:, :k])
-        columns = zip(idx.tolist(), r.success.tolist(), r.impacts_forward.tolist(),
-                      r.impacts_backward.tolist(), r.stick_phases.tolist(),
-                      r.average_velocity.tolist(), r.stuck_fraction.tolist(), strict=True)
-        for j, (i, ok, fwd, bwd, stick, v, stuck) in enumerate(columns):
-            if not ok:
-                continue
-            out[i] = MotionSignature(
-                period=k,
-                forward_impacts=fwd / n_run,
-                backward_impacts=bwd / n_run,
-                stick_phases=stick / n_run,
-                average_velocity=v,
-                cycle=(cycle_points[j].copy() if k == 1
-                       else _canonical_cycle(cycle_points[j])),
-                stuck_fraction=stuck,
-                periods_run=int(settled_after[i]) + k * cycles,
-            )
+        ok = r.success
+        rows = idx[ok]  # a failed measurement: no signature (label -1)
+        out.period[rows] = k
+        out.forward_impacts[rows] = r.impacts_forward[ok] / n_run
+        out.backward_impacts[rows] = r.impacts_backward[ok] / n_run
+        out.stick_phases[rows] = r.stick_phases[ok] / n_run
+        out.average_velocity[rows] = r.average_velocity[ok]
+        out.stuck_fraction[rows] = r.stuck_fraction[ok]
+        out.periods_run[rows] = settled_after[rows] + k * cycles
+        cycle_points = bounded_coordinates(r.strobe[ok, :k])
+        if k == 1:
+            out.cycle[rows, :1] = cycle_points
+        else:
+            for j, i in enumerate(rows.tolist()):
+                out.cycle[i, :k] = _canonical_cycle(cycle_points[j])
     return out
