@@ -645,8 +645,11 @@ def _append_history(history, lengths, rows, points) -> None:
     n = points.shape[1]
     if n >= keep:
         history[rows] = points[:, n - keep:]
-    else:
-        history[rows, :keep - n] = history[rows, n:]
+    elif rows.size:
+        # shift only the samples that are there (entries before a history's start are
+        # never read), then append
+        m = min(int(lengths[rows].max()), keep - n)
+        history[rows, keep - n - m:keep - n] = history[rows, keep - m:]
         history[rows, keep - n:] = points
     lengths[rows] = np.minimum(lengths[rows], keep) + n
 
