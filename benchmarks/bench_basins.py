@@ -20,8 +20,9 @@ all rows. For one worker the time is split into the exact kernel
 assembly, matching), by timing wrappers around the two kernels.
 
 CPU times are this process's plus its finished children's (the pool's workers).
-Wall times on a shared machine mean something only at low load; the load is printed
-before and after. Run::
+Wall times on a shared machine mean something only when nothing else runs: the column
+"others" is the mean number of cores the machine's other processes used during the
+row (from ``/proc/stat``), and the load average is printed before and after. Run::
 
     PYTHONPATH=src .venv/bin/python benchmarks/bench_basins.py [--resolution 200]
 """
@@ -242,6 +243,16 @@ def _cpu() -> float:
         + resource.getrusage(resource.RUSAGE_CHILDREN).ru_stime
 
 
+def _busy_seconds() -> float:
+    """CPU seconds all processes of the machine have used (Linux ``/proc/stat``; else NaN)."""
+    try:
+        with open("/proc/stat") as f:
+            user, nice, system = map(int, f.readline().split()[1:4])
+    except (OSError, ValueError):
+        return float("nan")
+    return (user + nice + system) / os.sysconf("SC_CLK_TCK")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--resolution", type=int, default=200, help="grid points per axis")
@@ -253,22 +264,23 @@ def main() -> None:
     rows = [("before: numpy period test, 256 per block", before),
             ("after: compiled period test, blocks dealt to threads", after),
             ("after, blocks of 256 on processes", after_on_processes)]
-    print("| path | workers | wall [s] | CPU [s] | vs before, same workers | load |")
+    print("| path | workers | wall [s] | CPU [s] | vs before, same workers | others [cores] |")
     print("|---|---:|---:|---:|---:|---:|")
     reference, walls = None, {}
     for name, run in rows:
         for workers in (1, 2):
-            load = os.getloadavg()[0]
-            w0, c0 = time.perf_counter(), _cpu()
+            w0, c0, b0 = time.perf_counter(), _cpu(), _busy_seconds()
             labels, periods = run(res, workers)
             wall, cpu = time.perf_counter() - w0, _cpu() - c0
+            others = (_busy_seconds() - b0 - cpu) / wall  # other processes' mean CPU use
             if reference is None:
                 reference = (labels, periods)
             assert np.array_equal(labels, reference[0]), name
             assert np.array_equal(periods, reference[1]), name
             walls[name, workers] = wall
             ratio = walls[rows[0][0], workers] / wall
-            print(f"| {name} | {workers} | {wall:.2f} | {cpu:.2f} | {ratio:.2f}x | {load:.1f} |")
+            print(f"| {name} | {workers} | {wall:.2f} | {cpu:.2f} | {ratio:.2f}x | "
+                  f"{others:.2f} |")
     for name, _ in rows[:2]:
         print(f"\n{name}: 1 -> 2 workers {walls[name, 1] / walls[name, 2]:.2f}x")
     n_periods = int(reference[1].sum())
