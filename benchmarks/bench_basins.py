@@ -24,7 +24,7 @@ Wall times on a shared machine mean something only when nothing else runs: the c
 "others" is the mean number of cores the machine's other processes used during the
 row (from ``/proc/stat``), and the load average is printed before and after. Run::
 
-    PYTHONPATH=src .venv/bin/python benchmarks/bench_basins.py [--resolution 200]
+    PYTHONPATH=src .venv/bin/python benchmarks/bench_basins.py [--resolution 200] [--repeat 3]
 """
 
 from __future__ import annotations
@@ -256,6 +256,7 @@ def _busy_seconds() -> float:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--resolution", type=int, default=200, help="grid points per axis")
+    ap.add_argument("--repeat", type=int, default=3, help="runs per row (the fastest is shown)")
     args = ap.parse_args()
     res = args.resolution
     print(f"machine: {os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f} (1 min)")
@@ -264,23 +265,30 @@ def main() -> None:
     rows = [("before: numpy period test, 256 per block", before),
             ("after: compiled period test, blocks dealt to threads", after),
             ("after, blocks of 256 on processes", after_on_processes)]
+    print(f"Each row: the fastest of {args.repeat} runs (wall), with its CPU time and the "
+          "cores the machine's other processes used meanwhile.\n")
     print("| path | workers | wall [s] | CPU [s] | vs before, same workers | others [cores] |")
     print("|---|---:|---:|---:|---:|---:|")
     reference, walls = None, {}
     for name, run in rows:
         for workers in (1, 2):
-            w0, c0, b0 = time.perf_counter(), _cpu(), _busy_seconds()
-            labels, periods = run(res, workers)
-            wall, cpu = time.perf_counter() - w0, _cpu() - c0
-            others = (_busy_seconds() - b0 - cpu) / wall  # other processes' mean CPU use
-            if reference is None:
-                reference = (labels, periods)
-            assert np.array_equal(labels, reference[0]), name
-            assert np.array_equal(periods, reference[1]), name
+            best = None
+            for _ in range(args.repeat):
+                w0, c0, b0 = time.perf_counter(), _cpu(), _busy_seconds()
+                labels, periods = run(res, workers)
+                wall, cpu = time.perf_counter() - w0, _cpu() - c0
+                others = (_busy_seconds() - b0 - cpu) / wall  # other processes' CPU use
+                if reference is None:
+                    reference = (labels, periods)
+                assert np.array_equal(labels, reference[0]), name
+                assert np.array_equal(periods, reference[1]), name
+                if best is None or wall < best[0]:
+                    best = (wall, cpu, others)
+            wall, cpu, others = best
             walls[name, workers] = wall
             ratio = walls[rows[0][0], workers] / wall
             print(f"| {name} | {workers} | {wall:.2f} | {cpu:.2f} | {ratio:.2f}x | "
-                  f"{others:.2f} |")
+                  f"{others:.2f} |", flush=True)
     for name, _ in rows[:2]:
         print(f"\n{name}: 1 -> 2 workers {walls[name, 1] / walls[name, 2]:.2f}x")
     n_periods = int(reference[1].sum())
