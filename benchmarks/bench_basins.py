@@ -265,15 +265,13 @@ def main() -> None:
     rows = [("before: numpy period test, 256 per block", before),
             ("after: compiled period test, blocks dealt to threads", after),
             ("after, blocks of 256 on processes", after_on_processes)]
-    print(f"Each row: the fastest of {args.repeat} runs (wall), with its CPU time and the "
-          "cores the machine's other processes used meanwhile.\n")
-    print("| path | workers | wall [s] | CPU [s] | vs before, same workers | others [cores] |")
-    print("|---|---:|---:|---:|---:|---:|")
-    reference, walls = None, {}
-    for name, run in rows:
-        for workers in (1, 2):
-            best = None
-            for _ in range(args.repeat):
+    print(f"Each row: the fastest of {args.repeat} runs (wall; the rows take turns, so that "
+          "a burst of other work on the machine does not meet every run of one row), with "
+          "its CPU time and the cores the machine's other processes used meanwhile.\n")
+    reference, best = None, {}
+    for _ in range(args.repeat):
+        for name, run in rows:
+            for workers in (1, 2):
                 w0, c0, b0 = time.perf_counter(), _cpu(), _busy_seconds()
                 labels, periods = run(res, workers)
                 wall, cpu = time.perf_counter() - w0, _cpu() - c0
@@ -282,13 +280,17 @@ def main() -> None:
                     reference = (labels, periods)
                 assert np.array_equal(labels, reference[0]), name
                 assert np.array_equal(periods, reference[1]), name
-                if best is None or wall < best[0]:
-                    best = (wall, cpu, others)
-            wall, cpu, others = best
-            walls[name, workers] = wall
+                if (name, workers) not in best or wall < best[name, workers][0]:
+                    best[name, workers] = (wall, cpu, others)
+    print("| path | workers | wall [s] | CPU [s] | vs before, same workers | others [cores] |")
+    print("|---|---:|---:|---:|---:|---:|")
+    walls = {key: value[0] for key, value in best.items()}
+    for name, _ in rows:
+        for workers in (1, 2):
+            wall, cpu, others = best[name, workers]
             ratio = walls[rows[0][0], workers] / wall
             print(f"| {name} | {workers} | {wall:.2f} | {cpu:.2f} | {ratio:.2f}x | "
-                  f"{others:.2f} |", flush=True)
+                  f"{others:.2f} |")
     for name, _ in rows[:2]:
         print(f"\n{name}: 1 -> 2 workers {walls[name, 1] / walls[name, 2]:.2f}x")
     n_periods = int(reference[1].sum())
