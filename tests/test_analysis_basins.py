@@ -284,3 +284,19 @@ def test_signature_table_round_trips_lists_blocks_and_checkpoints():
             assert type(sig.period) is int and type(sig.average_velocity) is float
     assert [s is None for s in both.select([2, 1, 0]).signatures()] == [False, True, False]
     assert both.select([2]).signature(0).period == 2
+
+
+def test_dask_blocks_equal_local_threads(coarse, monkeypatch):
+    """With a client every block is a Dask task on one thread returning a SignatureTable:
+    the same basin as in this process (blocks made small so that there are several)."""
+    distributed = pytest.importorskip("distributed")
+    import vibrocapsule.analysis.basins as basins_module
+
+    monkeypatch.setattr(basins_module, "BASIN_BLOCK", 16)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        dask = basins_of_attraction(CASE1, FIG8, resolution=(9, 7), client=client)
+    np.testing.assert_array_equal(dask.labels, coarse.labels)
+    np.testing.assert_array_equal(dask.periods_run, coarse.periods_run)
+    assert [a.count for a in dask.attractors] == [a.count for a in coarse.attractors]
