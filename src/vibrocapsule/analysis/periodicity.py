@@ -30,6 +30,7 @@ import numpy as np
 from ..core import periodicity as kernels
 from ..core.periodicity import DRIFT_RTOL
 from ..errors import ParameterError
+from ..simulation import check_count
 
 #: Default normalised tolerance of the period test (see docs/design.md).
 DEFAULT_TOLERANCE = 1e-6
@@ -54,12 +55,6 @@ def required_samples(max_period: int = DEFAULT_MAX_PERIOD, repeats: int = DEFAUL
     return max_period + max(repeats * max_period, min_checks) + 1
 
 
-def _check_count(name: str, value, minimum: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise ParameterError(f"`{name}` must be an integer >= {minimum}; got {value!r}")
-    return int(value)
-
-
 def check_period_test_options(tol, max_period, repeats, min_checks) -> tuple[float, int, int, int]:
     """Validated ``(tol, max_period, repeats, min_checks)`` of the period test.
 
@@ -72,8 +67,8 @@ def check_period_test_options(tol, max_period, repeats, min_checks) -> tuple[flo
         raise ParameterError(f"`tol` must be > 0; got {tol!r}")
     if int(max_period) < 1:
         raise ParameterError(f"`max_period` must be >= 1; got {max_period!r}")
-    repeats = _check_count("repeats", repeats, 0)
-    min_checks = _check_count("min_checks", min_checks, 0)
+    repeats = check_count("repeats", repeats, 0)
+    min_checks = check_count("min_checks", min_checks, 0)
     if max(repeats, min_checks) < 1:
         raise ParameterError("`repeats` or `min_checks` must be >= 1 (no samples compared)")
     return float(tol), int(max_period), repeats, min_checks
@@ -104,7 +99,7 @@ def cycle_mismatch(points, k: int, *, scales=None, repeats: int = DEFAULT_REPEAT
     difference is not finite. Computed by the compiled
     :func:`vibrocapsule.core.periodicity.cycle_mismatch`.
     """
-    k = _check_count("k", k, 1)
+    k = check_count("k", k, 1)
     check_period_test_options(1.0, 1, repeats, min_checks)
     y, s = _as_samples(points, scales)
     return float(kernels.cycle_mismatch(y, s, k, int(repeats), int(min_checks)))
@@ -204,7 +199,7 @@ def confirmed_period(
     """
     tol, max_period, repeats, min_checks = check_period_test_options(tol, max_period, repeats,
                                                                min_checks)
-    lag = _check_count("lag", lag, 0)
+    lag = check_count("lag", lag, 0)
     history, lengths, s = _one_history(points, scales)
     out = np.zeros(1, dtype=np.int64)
     kernels.confirmed_periods(history, lengths, _FIRST_ROW, s, tol, max_period, repeats,
