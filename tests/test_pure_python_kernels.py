@@ -64,7 +64,7 @@ def test_short_runs_agree_with_compiled_kernels():
     assert checked == 4
 
 
-@pytest.mark.parametrize("test_file", ["test_closed_form.py"])
+@pytest.mark.parametrize("test_file", ["test_closed_form.py", "test_core_periodicity.py"])
 def test_kernel_unit_tests_pass_without_jit(test_file):
     proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
                            str(HERE / test_file)], env=_pure_python_env(),
