@@ -453,8 +453,9 @@ def basins_of_attraction(
                "tol": float(tol), "max_period": int(max_period)}
     flat = states.reshape(-1, 4)
     # blocks of initial states, each settled in compiled batches: without a Dask client in
-    # this process on n_workers threads of the parallel kernel (the period test is compiled
-    # too, so there is little Python left to serialise), with one a Dask task on one thread
+    # this process, each block dealt to n_workers threads running the serial kernels (the
+    # period test is compiled too, so little Python is left to hold the GIL); with a
+    # client, one Dask task per block on one thread
     if n_workers is not None:
         check_count("n_workers", n_workers, 1)
     tasks = [flat[i:i + BASIN_BLOCK] for i in range(0, flat.shape[0], BASIN_BLOCK)]
