@@ -10,10 +10,11 @@ forward first), so the labels depend on the attractors and not on the grid.
 Initial conditions that do not settle within the horizon get label ``-1``.
 
 Blocks of :data:`BASIN_BLOCK` grid points are the tasks of
-:func:`vibrocapsule.executor.run_tasks` (local processes or a Dask
-cluster, resumable from a checkpoint file); each block settles in compiled
-batches (:func:`~vibrocapsule.analysis.signature.motion_signatures_many`), with
-the same signatures as one :func:`motion_signature` per point.
+:func:`vibrocapsule.executor.run_tasks` (in this process, each block dealt to
+``n_workers`` threads, or one block per task on a Dask cluster; resumable from a
+checkpoint file); each block settles in compiled batches
+(:func:`~vibrocapsule.analysis.signature.motion_signature_table`), with the same
+signatures as one :func:`motion_signature` per point.
 
 Examples
 --------
@@ -37,6 +38,7 @@ import numpy as np
 from ..errors import ParameterError
 from ..executor import run_tasks, study_key
 from ..parameters import CapsuleParameters, PWMExcitation
+from ..simulation import check_count
 from .periodicity import DEFAULT_MAX_PERIOD, DEFAULT_TOLERANCE
 from .poincare import BOUNDED_NAMES, COORDINATE_NAMES, STATE_NAMES, state_scales
 from .signature import (
@@ -46,9 +48,10 @@ from .signature import (
     DEFAULT_TRANSIENT,
     AttractorCatalogue,
     MotionSignature,
+    SignatureTable,
     check_settle_options,
     motion_signature,
-    motion_signatures_many,
+    motion_signature_table,
 )
 
 #: Default number of grid points per axis.
@@ -129,14 +132,38 @@ def _classify_one(state, *, params, excitation, options):
 
 
 #: Initial conditions per task: each block settles in compiled batches
-#: (:func:`~vibrocapsule.analysis.signature.motion_signatures_many`).
-BASIN_BLOCK = 256
+#: (:func:`~vibrocapsule.analysis.signature.motion_signature_table`), dealt to threads;
+#: large enough that the rounds' fixed costs and the threads' waits at the end of each
+#: block stay small, small enough for a checkpoint and Dask (see docs/throughput.md).
+BASIN_BLOCK = 1024
 
 
 def _classify_block(states, *, params, excitation, options, n_threads=None):
-    """Worker: the signatures of a block of initial states (one list per block)."""
-    return motion_signatures_many(params, excitation, np.asarray(states, dtype=float),
-                                  n_threads=n_threads, **options)
+    """Worker: the :class:`SignatureTable` of a block of initial states.
+
+    The block is dealt into ``n_threads`` interleaved parts (default all cores), each
+    settled by :func:`motion_signature_table` on one thread of its own: the compiled
+    kernels release the GIL, so the parts run in parallel and the little Python of
+    one part's rounds overlaps the kernels of the others, with no barrier between the
+    parts' rounds. Signatures do not depend on the parts (each state's runs are its own).
+    """
+    from concurrent.futures import ThreadPoolExecutor
+
+    from ..executor import available_cores
+
+    states = np.asarray(states, dtype=float).reshape(-1, 4)
+    n = states.shape[0]
+    threads = max(1, min(available_cores() if n_threads is None else int(n_threads), n))
+    if threads == 1:
+        return motion_signature_table(params, excitation, states, n_threads=1, **options)
+    parts = [np.arange(j, n, threads) for j in range(threads)]
+
+    def settle_part(idx):
+        return motion_signature_table(params, excitation, states[idx], n_threads=1, **options)
+
+    with ThreadPoolExecutor(max_workers=threads) as pool:
+        tables = list(pool.map(settle_part, parts))
+    return SignatureTable.concatenate(tables).select(np.argsort(np.concatenate(parts)))
 
 
 @dataclass(frozen=True)
@@ -404,8 +431,9 @@ def basins_of_attraction(
     match_tol : float, default 1e-3
         Normalised distance of cycle points of the same attractor.
     n_workers, client, checkpoint, progress
-        Local processes (default all cores), a Dask client, a resumable checkpoint
-        file (blocks of :data:`BASIN_BLOCK` points), a progress bar.
+        Threads of the compiled batches in this process (default all cores), a Dask
+        client (one block per task, on one thread), a resumable checkpoint file
+        (blocks of :data:`BASIN_BLOCK` points), a progress bar.
 
     Returns
     -------
@@ -424,27 +452,35 @@ def basins_of_attraction(
     options = {"transient": int(transient), "horizon": int(horizon), "chunk": int(chunk),
                "tol": float(tol), "max_period": int(max_period)}
     flat = states.reshape(-1, 4)
-    # blocks of initial states, each settled in compiled batches on one thread; the blocks
-    # run on n_workers processes (or Dask workers), since settling also tests every state
-    # for a period in Python, which threads would serialise
+    # blocks of initial states, each settled in compiled batches: without a Dask client in
+    # this process, each block dealt to n_workers threads running the serial kernels (the
+    # period test is compiled too, so little Python is left to hold the GIL); with a
+    # client, one Dask task per block on one thread
+    if n_workers is not None:
+        check_count("n_workers", n_workers, 1)
     tasks = [flat[i:i + BASIN_BLOCK] for i in range(0, flat.shape[0], BASIN_BLOCK)]
     func = functools.partial(_classify_block, params=params, excitation=excitation,
-                             options=options, n_threads=1)
+                             options=options, n_threads=1 if client is not None else n_workers)
     key = study_key(("basins", params.to_dict(), [excitation.P_d, excitation.f, excitation.D],
                      x, y, xs.tolist(), ys.tolist(), base.tolist(), options, BASIN_BLOCK))
-    blocks = run_tasks(func, tasks, n_workers=n_workers, client=client,
+    blocks = run_tasks(func, tasks, n_workers=1 if client is None else None, client=client,
                        checkpoint=checkpoint, progress=progress, chunk_size=1, key=key,
                        desc="basins")
-    signatures = [sig for block in blocks for sig in block]
-    return assemble_basins(params, excitation, x, y, xs, ys, signatures, base, options,
-                           match_tol=match_tol)
+    return assemble_basins(params, excitation, x, y, xs, ys, SignatureTable.concatenate(blocks),
+                           base, options, match_tol=match_tol)
 
 
 def assemble_basins(params, excitation, x, y, xs, ys, signatures, base, options, *,
                     match_tol: float = DEFAULT_MATCH_TOLERANCE) -> BasinResult:
-    """Match the settled signatures of a grid into labelled attractors."""
+    """Match the settled signatures of a grid into labelled attractors.
+
+    ``signatures`` is a list of :class:`MotionSignature` or ``None`` (unsettled), one
+    per grid point in row-major order, or their :class:`SignatureTable`.
+    """
+    table = (signatures if isinstance(signatures, SignatureTable)
+             else SignatureTable.from_signatures(signatures))
     catalogue = AttractorCatalogue(state_scales(params, excitation), tol=match_tol)
-    raw = np.array([catalogue.index(s) for s in signatures], dtype=np.int64)
+    raw = catalogue.index_many(table)
     perm = catalogue.relabel()
     labels = np.where(raw >= 0, perm[np.maximum(raw, 0)] if perm.size else -1, -1)
     labels = labels.reshape(len(ys), len(xs))
@@ -454,7 +490,7 @@ def assemble_basins(params, excitation, x, y, xs, ys, signatures, base, options,
         count = int(np.sum(labels == lab))
         attractors.append(Attractor(lab, sig, count / total if total else 0.0, count))
     horizon = int(options.get("horizon", 0))
-    periods = np.array([horizon if s is None else s.periods_run for s in signatures],
-                       dtype=np.int64).reshape(labels.shape)
+    periods = np.where(table.period > 0, table.periods_run, horizon).astype(np.int64)
+    periods = periods.reshape(labels.shape)
     return BasinResult(params, excitation, x, y, np.asarray(xs), np.asarray(ys), labels,
                        attractors, np.asarray(base, dtype=float), dict(options), periods)
