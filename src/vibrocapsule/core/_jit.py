@@ -15,12 +15,15 @@ kernels it calls from other files (``run_exact`` calls ``closed_form`` and
 ``forces``; the batch kernel calls ``run_exact``). So the cache files of every
 kernel here also carry a hash of all the sources of :mod:`vibrocapsule.core`:
 editing any of them recompiles every kernel, instead of silently running the
-old code of a callee.
+old code of a callee. The cache files of earlier hashes are deleted when a kernel's
+cache is set up (:func:`prune_stale_caches`), so editing or upgrading the package does
+not pile up dead files.
 """
 
 from __future__ import annotations
 
 import hashlib
+import re
 from pathlib import Path
 
 import numba
@@ -40,6 +43,35 @@ def core_sources_hash(folder: Path = Path(__file__).parent) -> str:
 CORE_SOURCES_HASH = core_sources_hash()
 
 
+#: A kernel cache file named by :func:`_enable_core_cache`: ``<base>-<hash>[.<n>].nb[ic]``.
+_CACHE_FILE = re.compile(r"^.+-(?P<hash>[0-9a-f]{16})(\.\d+)?\.nb[ic]$")
+_PRUNED: set[str] = set()
+
+
+def prune_stale_caches(folder, current: str) -> int:
+    """Delete the kernel cache files in ``folder`` whose hash is not ``current``.
+
+    Only files named as :func:`_enable_core_cache` names them are considered;
+    anything that cannot be deleted (read-only, already gone) is left alone.
+    Returns the number of files deleted.
+    """
+    n = 0
+    try:
+        entries = list(Path(folder).iterdir())
+    except OSError:
+        return 0
+    for path in entries:
+        m = _CACHE_FILE.match(path.name)
+        if m is None or m.group("hash") == current:
+            continue
+        try:
+            path.unlink()
+            n += 1
+        except OSError:
+            pass
+    return n
+
+
 def _enable_core_cache(dispatcher):
     """Cache ``dispatcher`` in files whose names carry :data:`CORE_SOURCES_HASH`."""
     if not isinstance(dispatcher, numba.core.dispatcher.Dispatcher):
@@ -54,6 +86,9 @@ def _enable_core_cache(dispatcher):
             source_stamp=cache._impl.locator.get_source_stamp(),
         )
         dispatcher._cache = cache
+        if cache._cache_path not in _PRUNED:
+            _PRUNED.add(cache._cache_path)
+            prune_stale_caches(cache._cache_path, CORE_SOURCES_HASH)
     except (ImportError, AttributeError, TypeError):  # pragma: no cover - other numba
         dispatcher.enable_caching()
     return dispatcher
