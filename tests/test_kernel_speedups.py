@@ -1,13 +1,17 @@
-"""Speed-ups of the exact kernel against their oracles: shared breakpoints, cache keys."""
+"""Speed-ups of the exact kernel against their oracles: shared breakpoints, roots, cache keys."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from vibrocapsule.core.closed_form import (
     MAX_ROOTS,
     damped_basis,
+    derivative_coefficients,
+    evaluate,
     first_crossing,
     monotone_breakpoints,
 )
@@ -50,3 +54,71 @@ def test_given_breakpoints_equal_the_search_of_first_crossing():
                                                        ch, sh, bp, bp_C, bp_S, n)
                 want = first_crossing(*coeffs, sigma, q, 0.0, hi, 1e-12, out, work)
                 assert got == pytest.approx(want, rel=1e-14, abs=1e-15)
+
+
+_coefficient = st.one_of(st.just(0.0), st.floats(1e-3, 10.0), st.floats(-10.0, -1e-3))
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.tuples(_coefficient, _coefficient, _coefficient, _coefficient, _coefficient),
+       st.floats(0.0, 3.0), st.floats(-30.0, 60.0), st.floats(0.5, 6.0))
+def test_root_from_the_basis_at_the_ends_equals_an_independent_root(coeffs, sigma, q, length):
+    """Halley from the ends (with its early stop) finds brentq's root, on the violated side.
+
+    Every monotone piece of a random ``phi`` on which it changes sign is bracketed;
+    the root of :func:`bracketed_root_with_basis` must satisfy ``phi <= 0`` and agree
+    with scipy's ``brentq`` (an independent bracketing method) to rounding: within a
+    few ulps of ``t`` plus the width of the band where ``|phi|`` is below the rounding
+    of its terms.
+    """
+    from scipy.optimize import brentq
+
+    from vibrocapsule.core.closed_form import bracketed_root, bracketed_root_with_basis
+
+    c0, c1, c2, cP, cQ = coeffs
+    c1, c2 = 0.1 * c1, 0.01 * c2  # keep the polynomial part comparable to the pure part
+    lo, hi = 0.0, length
+    bp, work = np.empty(MAX_ROOTS), np.empty(MAX_ROOTS)
+    n = monotone_breakpoints(c0, c1, c2, cP, cQ, sigma, q, lo, hi, bp, work)
+    ends = [lo, *bp[:n], hi]
+    for a, b in zip(ends[:-1], ends[1:], strict=True):
+        fa, fb = evaluate(a, c0, c1, c2, cP, cQ, sigma, q), evaluate(b, c0, c1, c2, cP, cQ,
+                                                                     sigma, q)
+        if not fa * fb < 0.0:
+            continue
+        (Ca, Sa), (Cb, Sb) = damped_basis(a, sigma, q), damped_basis(b, sigma, q)
+        got = bracketed_root_with_basis(a, b, fa, fb, Ca, Sa, Cb, Sb, c0, c1, c2, cP, cQ,
+                                        sigma, q)
+        plain = bracketed_root(a, b, fa, fb, c0, c1, c2, cP, cQ, sigma, q)
+        ref = brentq(lambda t: evaluate(t, c0, c1, c2, cP, cQ, sigma, q), a, b,
+                     xtol=1e-30, rtol=8.9e-16, maxiter=500)
+        assert a <= got <= b
+        assert evaluate(got, c0, c1, c2, cP, cQ, sigma, q) <= 0.0
+        eC, eS = damped_basis(ref, sigma, q)
+        terms = abs(c0) + abs(c1 * ref) + abs(c2 * ref * ref) + abs(cP * eC) + abs(cQ * eS)
+        d1 = evaluate(ref, *derivative_coefficients(1, c0, c1, c2, cP, cQ, sigma, q), sigma, q)
+        band = 1e-14 * terms / abs(d1) if d1 != 0.0 else b - a
+        for r in (got, plain):
+            assert abs(r - ref) <= 4e-15 * max(abs(a), abs(b)) + band
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.tuples(_coefficient, _coefficient, _coefficient, _coefficient, _coefficient),
+       st.floats(0.0, 3.0), st.floats(-30.0, 60.0), st.floats(0.5, 6.0))
+def test_breakpoints_with_basis_equal_the_plain_search(coeffs, sigma, q, length):
+    """Given the basis at the ends, the breakpoints and their basis are those of the search."""
+    from vibrocapsule.core.closed_form import monotone_breakpoints_with_basis
+
+    c0, c1, c2, cP, cQ = coeffs
+    coeffs = (c0, 0.1 * c1, 0.01 * c2, cP, cQ)
+    bp, work = np.empty(MAX_ROOTS), np.empty(MAX_ROOTS)
+    n = monotone_breakpoints(*coeffs, sigma, q, 0.0, length, bp, work)
+    got, C, S = np.empty(MAX_ROOTS), np.empty(MAX_ROOTS), np.empty(MAX_ROOTS)
+    cl, sl = damped_basis(0.0, sigma, q)
+    ch, sh = damped_basis(length, sigma, q)
+    m = monotone_breakpoints_with_basis(*coeffs, sigma, q, 0.0, length, cl, sl, ch, sh, got,
+                                        work, C, S)
+    assert m == n
+    np.testing.assert_allclose(got[:m], bp[:n], rtol=1e-12, atol=1e-14)
+    for i in range(m):
+        assert (C[i], S[i]) == damped_basis(got[i], sigma, q)

@@ -136,20 +136,94 @@ def pure_zeros(P, Q, sigma, q, lo, hi, out) -> int:
 def bracketed_root(a, b, fa, fb, a0, a1, a2, P, Q, sigma, q) -> float:
     """Root of ``phi`` in ``[a, b]`` where ``phi`` is monotone and ``fa*fb < 0``.
 
-    Halley's method (the first and second derivatives share ``phi``'s basis, so
-    each iteration costs one evaluation of ``e^{-sigma t}``, ``cos`` and ``sin``)
-    inside a shrinking bracket, started from the regula falsi point, with a
-    bisection safeguard. Each iterate is pushed past the Halley estimate by
-    about one unit in the last place, so that the bracket closes from both
-    sides: the result is the end of a bracket of a few ulps in ``t`` that lies
-    on the violated (``phi <= 0``) side, as the event logic expects.
+    Started from the regula falsi point and refined by :func:`_refine_root`; the
+    result is on the violated (``phi <= 0``) side, within a few ulps of the root.
     """
-    P1, Q1 = pure_derivative(P, Q, sigma, q)
-    P2, Q2 = pure_derivative(P1, Q1, sigma, q)
     c = (a * fb - b * fa) / (fb - fa)
     if not (a < c < b):
         c = 0.5 * (a + b)
+    P1, Q1 = pure_derivative(P, Q, sigma, q)
+    P2, Q2 = pure_derivative(P1, Q1, sigma, q)
+    return _refine_root(a, b, fa, fb, c, a0, a1, a2, P, Q, P1, Q1, P2, Q2, sigma, q)
+
+
+@jit
+def bracketed_root_with_basis(a, b, fa, fb, Ca, Sa, Cb, Sb, a0, a1, a2, P, Q, sigma,
+                              q) -> float:
+    """:func:`bracketed_root` given the basis ``damped_basis`` at both ends.
+
+    The first and second derivatives at the ends cost no transcendental call, so
+    the search starts from a Halley step taken at an end (the one whose Newton
+    step is shorter and lands inside the bracket; the regula falsi point if
+    neither does). Often one end is a breakpoint, where ``phi' = 0`` and only the
+    other end gives a step. This saves the evaluation of the regula falsi point,
+    a poor start when ``phi`` is curved.
+    """
+    P1, Q1 = pure_derivative(P, Q, sigma, q)
+    P2, Q2 = pure_derivative(P1, Q1, sigma, q)
+    c = _halley_start(a, b, fa, fb, Ca, Sa, Cb, Sb, a1, a2, P1, Q1, P2, Q2)
+    return _refine_root(a, b, fa, fb, c, a0, a1, a2, P, Q, P1, Q1, P2, Q2, sigma, q)
+
+
+@jit
+def _halley_start(a, b, fa, fb, Ca, Sa, Cb, Sb, a1, a2, P1, Q1, P2, Q2) -> float:
+    """First iterate in ``(a, b)``: a Halley step from one end, else regula falsi."""
+    best = math.inf
+    c = 0.0
+    for i in range(2):
+        if i == 0:
+            t, f, C, S = a, fa, Ca, Sa
+        else:
+            t, f, C, S = b, fb, Cb, Sb
+        d1 = a1 + 2.0 * a2 * t + P1 * C + Q1 * S
+        if d1 == 0.0:
+            continue
+        newton = abs(f / d1)
+        if newton >= best:
+            continue
+        d2 = 2.0 * a2 + P2 * C + Q2 * S
+        den = d1 * d1 - 0.5 * f * d2
+        if den == 0.0:
+            continue
+        cand = t - f * d1 / den
+        if a < cand < b:
+            best = newton
+            c = cand
+    if best < math.inf:
+        return c
+    c = (a * fb - b * fa) / (fb - fa)
+    if not (a < c < b):
+        c = 0.5 * (a + b)
+    return c
+
+
+@jit
+def _refine_root(a, b, fa, fb, c, a0, a1, a2, P, Q, P1, Q1, P2, Q2, sigma, q) -> float:
+    """Halley's method from ``c`` inside the monotone bracket ``[a, b]`` (``fa*fb < 0``).
+
+    The first and second derivatives (pure coefficients ``P1, Q1`` and ``P2, Q2``)
+    share ``phi``'s basis, so each iteration costs one evaluation of
+    ``e^{-sigma t}``, ``cos`` and ``sin``; a bisection safeguard keeps every
+    iterate in the bracket. Iterates are pushed past the Halley estimate by about
+    one ulp, so that the bracket closes from both sides.
+
+    Halley's method converges cubically: once its step and Newton's are below
+    ``1e-8`` of the time scale (of ``t`` and of ``1 / (sigma + sqrt|q|)``), the
+    next iterate, taken without a push, is the root to rounding. If it lies on the
+    violated side (``phi < 0``) it is returned; if not (rounding), the search
+    steps from it towards the violated end by 1, 2, 4, ... pushes and returns the
+    first iterate there. An iterate on the violated side where ``|phi|`` is below
+    the rounding of its terms (``4e-16`` of their sum) is a root as good as any
+    in that band and is returned at once (a root near ``t = 0`` in a function that
+    starts within rounding of zero can otherwise take dozens of bisections).
+    Otherwise the search ends when the bracket is a few ulps wide, at its
+    violated end. Either way the result lies on the violated
+    (``phi <= 0``) side, as the event logic expects.
+    """
+    rate = sigma + math.sqrt(abs(q))
     f_prev = math.inf
+    final = False  # c is the root to rounding: return the first violated iterate
+    n_push = 1.0
     for _ in range(200):
         eC, eS = damped_basis(c, sigma, q)
         fc = a0 + c * (a1 + c * a2) + P * eC + Q * eS
@@ -159,9 +233,24 @@ def bracketed_root(a, b, fa, fb, a0, a1, a2, P, Q, sigma, q) -> float:
             a, fa = c, fc
         else:
             b, fb = c, fc
+        if fc < 0.0 and (final or -fc <= 4e-16 * (abs(a0) + abs(c * a1) + abs(c * c * a2)
+                                                 + abs(P * eC) + abs(Q * eS))):
+            return c  # the root to rounding, or phi within the rounding of its terms
         scale = max(abs(a), abs(b))
         if b - a <= 4e-16 * scale + 1e-300:
             break
+        push = 1.5e-16 * scale + 1e-300
+        towards_violated = push if fb < 0.0 else -push
+        if final:
+            # on the valid side within rounding of the root: step to the violated side
+            cn = c + n_push * towards_violated
+            n_push *= 2.0
+            if not (a < cn < b):
+                cn = 0.5 * (a + b)
+                final = False
+            f_prev = fc
+            c = cn
+            continue
         cn = 0.5 * (a + b)
         # Halley only while it makes progress (|phi| at least halves per step): on a flat
         # stretch far from the root (phi' ~ 0, e.g. a decayed exponential) its steps are
@@ -172,9 +261,23 @@ def bracketed_root(a, b, fa, fb, a0, a1, a2, P, Q, sigma, q) -> float:
             den = d1 * d1 - 0.5 * fc * d2
             if den != 0.0:
                 step = -fc * d1 / den
-                cn = c + step + math.copysign(1.5e-16 * scale + 1e-300, step)
+                newton = abs(fc / d1) if d1 != 0.0 else math.inf
+                small = max(abs(step), newton)
+                if small <= 1e-8 * scale and small * rate <= 1e-8:
+                    # converged: the next iterate is the root to rounding
+                    final = True
+                    cn = c + step
+                    if not (a < cn < b):
+                        # the estimate lies beyond c, an end of the bracket (rounding)
+                        if fc < 0.0 and abs(step) <= 4e-16 * scale:
+                            return c
+                        cn = c + towards_violated
+                        n_push = 2.0
+                else:
+                    cn = c + step + math.copysign(push, step)
                 if not (a < cn < b):
                     cn = 0.5 * (a + b)
+                    final = False
         f_prev = fc
         c = cn
     # return the end on the violated (negative) side of zero so that the state is
@@ -188,33 +291,62 @@ def monotone_breakpoints(a0, a1, a2, P, Q, sigma, q, lo, hi, out, work) -> int:
 
     These are the zeros of ``phi'`` found from the closed-form zeros of the
     first pure derivative, bracketing each intermediate derivative on
-    intervals where it is monotone.
+    intervals where it is monotone (:func:`monotone_breakpoints_with_basis`).
+    """
+    cl, sl = damped_basis(lo, sigma, q)
+    ch, sh = damped_basis(hi, sigma, q)
+    return monotone_breakpoints_with_basis(a0, a1, a2, P, Q, sigma, q, lo, hi, cl, sl, ch, sh,
+                                           out, work, np.empty(MAX_ROOTS), np.empty(MAX_ROOTS))
+
+
+@jit
+def monotone_breakpoints_with_basis(a0, a1, a2, P, Q, sigma, q, lo, hi, cl, sl, ch, sh, out,
+                                    work, out_C, out_S) -> int:
+    """:func:`monotone_breakpoints` given the basis ``damped_basis`` at ``lo`` and ``hi``.
+
+    The ``deg + 1``-th derivative of ``phi`` (polynomial part of degree ``deg``) is
+    pure and its zeros are closed form; each lower derivative ``k = deg .. 1`` is
+    monotone between consecutive zeros of the next one, so its zeros are bracketed
+    and refined there. The basis at the interval's ends is given (the exact solver
+    shares it among the switching functions of a mode); it is evaluated at the
+    interior points once and serves every derivative. On return ``out_C, out_S``
+    hold the basis at the breakpoints ``out[:n]`` (``work``, ``out_C`` and ``out_S``
+    are scratch arrays of ``MAX_ROOTS`` floats).
     """
     deg = 2 if a2 != 0.0 else (1 if a1 != 0.0 else 0)
     # the (deg + 1)-th derivative is pure: its zeros are closed form
     b0, b1, b2, bP, bQ = derivative_coefficients(deg + 1, a0, a1, a2, P, Q, sigma, q)
     n = pure_zeros(bP, bQ, sigma, q, lo, hi, out)
+    # the basis at the current interior points; `work` receives the new ones
+    for i in range(n):
+        out_C[i], out_S[i] = damped_basis(out[i], sigma, q)
     for k in range(deg, 0, -1):
         # zeros of the k-th derivative; it is monotone between consecutive points of `out`
         c0, c1, c2, cP, cQ = derivative_coefficients(k, a0, a1, a2, P, Q, sigma, q)
         m = 0
-        left = lo
-        fl = evaluate(left, c0, c1, c2, cP, cQ, sigma, q)
+        left, Cl, Sl = lo, cl, sl
+        fl = c0 + lo * (c1 + lo * c2) + cP * cl + cQ * sl
         for i in range(n + 1):
-            right = out[i] if i < n else hi
-            fr = evaluate(right, c0, c1, c2, cP, cQ, sigma, q)
+            if i < n:
+                right, Cr, Sr = out[i], out_C[i], out_S[i]
+            else:
+                right, Cr, Sr = hi, ch, sh
+            fr = c0 + right * (c1 + right * c2) + cP * Cr + cQ * Sr
             if fl == 0.0 and left > lo and m < work.shape[0]:
                 if m == 0 or work[m - 1] < left:
                     work[m] = left
                     m += 1
             if (fl < 0.0 < fr) or (fr < 0.0 < fl):
                 if m < work.shape[0]:
-                    work[m] = bracketed_root(left, right, fl, fr, c0, c1, c2, cP, cQ, sigma, q)
+                    work[m] = bracketed_root_with_basis(left, right, fl, fr, Cl, Sl, Cr, Sr,
+                                                        c0, c1, c2, cP, cQ, sigma, q)
                     m += 1
-            left, fl = right, fr
+            left, fl, Cl, Sl = right, fr, Cr, Sr
         for i in range(m):
             out[i] = work[i]
         n = m
+        for i in range(n):
+            out_C[i], out_S[i] = damped_basis(out[i], sigma, q)
     return n
 
 
@@ -245,24 +377,16 @@ def first_crossing_with_basis(a0, a1, a2, P, Q, sigma, q, lo, hi, tol, out, work
     """:func:`first_crossing` with the basis ``damped_basis`` at ``lo`` and ``hi`` given.
 
     The exact solver tests several switching functions of one mode on the same
-    interval; they share the basis at its ends, which is computed once.
+    interval; they share the basis at its ends, which is computed once. (This
+    convenience form allocates the basis at the breakpoints; the solver's loop
+    calls :func:`monotone_breakpoints_with_basis` with its own buffers.)
     """
-    nb = monotone_breakpoints(a0, a1, a2, P, Q, sigma, q, lo, hi, out, work)
-    a = lo
-    fa = a0 + lo * (a1 + lo * a2) + P * cl + Q * sl
-    for i in range(nb + 1):
-        if i < nb:
-            b = out[i]
-            fb = evaluate(b, a0, a1, a2, P, Q, sigma, q)
-        else:
-            b = hi
-            fb = a0 + hi * (a1 + hi * a2) + P * ch + Q * sh
-        if fb < -tol and fb < fa:
-            if fa > 0.0:
-                return bracketed_root(a, b, fa, fb, a0, a1, a2, P, Q, sigma, q)
-            return a
-        a, fa = b, fb
-    return -1.0
+    bp_C = np.empty(MAX_ROOTS)
+    bp_S = np.empty(MAX_ROOTS)
+    nb = monotone_breakpoints_with_basis(a0, a1, a2, P, Q, sigma, q, lo, hi, cl, sl, ch, sh,
+                                         out, work, bp_C, bp_S)
+    return first_crossing_given_breakpoints(a0, a1, a2, P, Q, sigma, q, lo, hi, tol, cl, sl,
+                                            ch, sh, out, bp_C, bp_S, nb)
 
 
 @jit
@@ -277,21 +401,22 @@ def first_crossing_given_breakpoints(a0, a1, a2, P, Q, sigma, q, lo, hi, tol, cl
     capsule) have the same breakpoints, so they are found and evaluated once.
     """
     a = lo
+    Ca, Sa = cl, sl
     fa = a0 + lo * (a1 + lo * a2) + P * cl + Q * sl
     i = 0
     while True:
         at_end = not (i < n_bp and bp[i] < hi)
         if at_end:
-            b = hi
-            fb = a0 + hi * (a1 + hi * a2) + P * ch + Q * sh
+            b, Cb, Sb = hi, ch, sh
         else:
-            b = bp[i]
-            fb = a0 + b * (a1 + b * a2) + P * bp_C[i] + Q * bp_S[i]
+            b, Cb, Sb = bp[i], bp_C[i], bp_S[i]
+        fb = a0 + b * (a1 + b * a2) + P * Cb + Q * Sb
         if fb < -tol and fb < fa:
             if fa > 0.0:
-                return bracketed_root(a, b, fa, fb, a0, a1, a2, P, Q, sigma, q)
+                return bracketed_root_with_basis(a, b, fa, fb, Ca, Sa, Cb, Sb, a0, a1, a2, P, Q,
+                                                 sigma, q)
             return a
         if at_end:
             return -1.0
-        a, fa = b, fb
+        a, fa, Ca, Sa = b, fb, Cb, Sb
         i += 1

@@ -38,7 +38,7 @@ from .closed_form import (
     MAX_ROOTS,
     damped_basis,
     first_crossing_given_breakpoints,
-    monotone_breakpoints,
+    monotone_breakpoints_with_basis,
     pure_derivative,
 )
 from .codes import (
@@ -654,15 +654,15 @@ def run_exact_track(
                 if t_b != top:
                     b_C, b_S = damped_basis(top, sigma, q)
                     t_b = top
-                # breakpoints on the whole chunk, shared with a function whose
-                # non-constant part is the opposite of the one that computed them
+                # breakpoints on [lo, top] (with the basis there), shared with a function
+                # whose non-constant part is the opposite of the one that computed them
+                # (its own top is no later)
                 if not (bp_owner >= 0 and fn[j, 1] == -fn[bp_owner, 1]
                         and fn[j, 2] == -fn[bp_owner, 2] and fn[j, 3] == -fn[bp_owner, 3]
                         and fn[j, 4] == -fn[bp_owner, 4]):
-                    n_bp = monotone_breakpoints(fn[j, 0], fn[j, 1], fn[j, 2], fn[j, 3],
-                                                fn[j, 4], sigma, q, lo, hi, out, work)
-                    for i_bp in range(n_bp):
-                        bp_C[i_bp], bp_S[i_bp] = damped_basis(out[i_bp], sigma, q)
+                    n_bp = monotone_breakpoints_with_basis(
+                        fn[j, 0], fn[j, 1], fn[j, 2], fn[j, 3], fn[j, 4], sigma, q, lo, top,
+                        b_lo_C, b_lo_S, b_C, b_S, out, work, bp_C, bp_S)
                     bp_owner = j
                 r = first_crossing_given_breakpoints(fn[j, 0], fn[j, 1], fn[j, 2], fn[j, 3],
                                                      fn[j, 4], sigma, q, lo, top, fn_tol[j],
