@@ -208,7 +208,7 @@ def _refine_root(a, b, fa, fb, c, a0, a1, a2, P, Q, P1, Q1, P2, Q2, sigma, q) ->
     one ulp, so that the bracket closes from both sides.
 
     Halley's method converges cubically: once its step and Newton's are below
-    ``1e-8`` of the time scale (of ``t`` and of ``1 / (sigma + sqrt|q|)``), the
+    ``1e-6`` of the time scale (of ``t`` and of ``1 / (sigma + sqrt|q|)``), the
     next iterate, taken without a push, is the root to rounding. If it lies on the
     violated side (``phi < 0``) it is returned; if not (rounding), the search
     steps from it towards the violated end by 1, 2, 4, ... pushes and returns the
@@ -263,7 +263,7 @@ def _refine_root(a, b, fa, fb, c, a0, a1, a2, P, Q, P1, Q1, P2, Q2, sigma, q) ->
                 step = -fc * d1 / den
                 newton = abs(fc / d1) if d1 != 0.0 else math.inf
                 small = max(abs(step), newton)
-                if small <= 1e-8 * scale and small * rate <= 1e-8:
+                if small <= 1e-6 * scale and small * rate <= 1e-6:
                     # converged: the next iterate is the root to rounding
                     final = True
                     cn = c + step
