@@ -87,8 +87,9 @@ def test_root_from_the_basis_at_the_ends_equals_an_independent_root(coeffs, sigm
         if not fa * fb < 0.0:
             continue
         (Ca, Sa), (Cb, Sb) = damped_basis(a, sigma, q), damped_basis(b, sigma, q)
-        got = bracketed_root_with_basis(a, b, fa, fb, Ca, Sa, Cb, Sb, c0, c1, c2, cP, cQ,
-                                        sigma, q)
+        got, got_C, got_S = bracketed_root_with_basis(a, b, fa, fb, Ca, Sa, Cb, Sb, c0, c1, c2,
+                                                      cP, cQ, sigma, q)
+        assert (got_C, got_S) == damped_basis(got, sigma, q)  # the basis at the root
         plain = bracketed_root(a, b, fa, fb, c0, c1, c2, cP, cQ, sigma, q)
         ref = brentq(lambda t: evaluate(t, c0, c1, c2, cP, cQ, sigma, q), a, b,
                      xtol=1e-30, rtol=8.9e-16, maxiter=500)
@@ -113,12 +114,16 @@ def test_breakpoints_with_basis_equal_the_plain_search(coeffs, sigma, q, length)
     coeffs = (c0, 0.1 * c1, 0.01 * c2, cP, cQ)
     bp, work = np.empty(MAX_ROOTS), np.empty(MAX_ROOTS)
     n = monotone_breakpoints(*coeffs, sigma, q, 0.0, length, bp, work)
-    got, C, S = np.empty(MAX_ROOTS), np.empty(MAX_ROOTS), np.empty(MAX_ROOTS)
+    from vibrocapsule.core.closed_form import BP_C, BP_ROWS, BP_S, BP_T
+
+    buf = np.empty((BP_ROWS, MAX_ROOTS))
     cl, sl = damped_basis(0.0, sigma, q)
     ch, sh = damped_basis(length, sigma, q)
-    m = monotone_breakpoints_with_basis(*coeffs, sigma, q, 0.0, length, cl, sl, ch, sh, got,
-                                        work, C, S)
+    m = monotone_breakpoints_with_basis(*coeffs, sigma, q, 0.0, length, cl, sl, ch, sh, buf)
+    got, C, S = buf[BP_T], buf[BP_C], buf[BP_S]
     assert m == n
     np.testing.assert_allclose(got[:m], bp[:n], rtol=1e-12, atol=1e-14)
-    for i in range(m):
-        assert (C[i], S[i]) == damped_basis(got[i], sigma, q)
+    for i in range(m):  # the basis there (at the exact zero of a pure part: to rounding)
+        want = damped_basis(got[i], sigma, q)
+        assert C[i] == pytest.approx(want[0], rel=1e-9, abs=1e-12)
+        assert S[i] == pytest.approx(want[1], rel=1e-9, abs=1e-12)

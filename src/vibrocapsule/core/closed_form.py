@@ -132,6 +132,72 @@ def pure_zeros(P, Q, sigma, q, lo, hi, out) -> int:
     return 0
 
 
+#: Rows of the breakpoint buffer ``bp`` (shape ``(BP_ROWS, MAX_ROOTS)``): the points and
+#: the basis ``damped_basis`` there, then the same for the search's next level. One
+#: buffer instead of six arrays: numba counts references of every array argument of
+#: every call, which cost about 8 % of the solver's time.
+BP_T, BP_C, BP_S, BP_WORK_T, BP_WORK_C, BP_WORK_S = 0, 1, 2, 3, 4, 5
+BP_ROWS = 6
+
+
+@jit
+def pure_zeros_with_basis(P, Q, sigma, q, lo, hi, bp) -> int:
+    """:func:`pure_zeros` into ``bp[BP_T]``, with ``damped_basis`` there in ``bp[BP_C], bp[BP_S]``.
+
+    In the oscillatory case the phase at zero ``k`` is ``w t_k = theta + pi/2 + k pi``
+    with ``cos(theta) = P / R``, ``sin(theta) = (Q / w) / R``, ``R = hypot(P, Q / w)``,
+    so ``cos(w t_k) = (-1)^(k+1) sin(theta)`` and ``sin(w t_k) = (-1)^k cos(theta)``:
+    the basis there costs one ``exp`` and no ``cos``/``sin``. (It is the basis at
+    the exact zero, which differs from ``t_k`` in the last bits; the pure part is
+    then zero to rounding, as it must.)
+    """
+    if P == 0.0 and Q == 0.0:
+        return 0
+    n = 0
+    if q > 0.0:
+        w = math.sqrt(q)
+        u = Q / w
+        theta = math.atan2(u, P)
+        R = math.sqrt(P * P + u * u)
+        if not (R > 0.0 and R < math.inf):  # under- or overflow of the squares
+            R = math.hypot(P, u)
+        sin_theta = u / R
+        cos_theta_w = P / (R * w)
+        k = math.ceil((w * lo - theta - _HALF_PI) / math.pi)
+        sign = -1.0 if int(k) & 1 else 1.0  # (-1)^k
+        while n < bp.shape[1]:
+            t = (theta + _HALF_PI + k * math.pi) / w
+            if t >= hi:
+                break
+            if t > lo:
+                e = math.exp(-sigma * t)
+                bp[BP_T, n] = t
+                bp[BP_C, n] = -sign * e * sin_theta
+                bp[BP_S, n] = sign * e * cos_theta_w
+                n += 1
+            k += 1
+            sign = -sign
+        return n
+    # at most one zero (pure_zeros' other branches, written into bp)
+    if q < 0.0:
+        if Q == 0.0:
+            return 0
+        lam = math.sqrt(-q)
+        r = -P * lam / Q
+        if not 0.0 < r < 1.0:
+            return 0
+        t = math.atanh(r) / lam
+    else:
+        if Q == 0.0:
+            return 0
+        t = -P / Q
+    if lo < t < hi:
+        bp[BP_T, 0] = t
+        bp[BP_C, 0], bp[BP_S, 0] = damped_basis(t, sigma, q)
+        return 1
+    return 0
+
+
 @jit
 def bracketed_root(a, b, fa, fb, a0, a1, a2, P, Q, sigma, q) -> float:
     """Root of ``phi`` in ``[a, b]`` where ``phi`` is monotone and ``fa*fb < 0``.
@@ -144,13 +210,19 @@ def bracketed_root(a, b, fa, fb, a0, a1, a2, P, Q, sigma, q) -> float:
         c = 0.5 * (a + b)
     P1, Q1 = pure_derivative(P, Q, sigma, q)
     P2, Q2 = pure_derivative(P1, Q1, sigma, q)
-    return _refine_root(a, b, fa, fb, c, a0, a1, a2, P, Q, P1, Q1, P2, Q2, sigma, q)
+    nan = math.nan  # the basis at the ends is not known (only returned with them)
+    return _refine_root(a, b, fa, fb, nan, nan, nan, nan, c, a0, a1, a2, P, Q, P1, Q1, P2,
+                        Q2, sigma, q)[0]
 
 
 @jit
 def bracketed_root_with_basis(a, b, fa, fb, Ca, Sa, Cb, Sb, a0, a1, a2, P, Q, sigma,
-                              q) -> float:
+                              q) -> tuple:
     """:func:`bracketed_root` given the basis ``damped_basis`` at both ends.
+
+    Returns the root and the basis there, ``(t, C, S)``: the search evaluated it
+    there, and the solver's state update and the tests of the other switching
+    functions reuse it.
 
     The first and second derivatives at the ends cost no transcendental call, so
     the search starts from a Halley step taken at an end (the one whose Newton
@@ -162,7 +234,8 @@ def bracketed_root_with_basis(a, b, fa, fb, Ca, Sa, Cb, Sb, a0, a1, a2, P, Q, si
     P1, Q1 = pure_derivative(P, Q, sigma, q)
     P2, Q2 = pure_derivative(P1, Q1, sigma, q)
     c = _halley_start(a, b, fa, fb, Ca, Sa, Cb, Sb, a1, a2, P1, Q1, P2, Q2)
-    return _refine_root(a, b, fa, fb, c, a0, a1, a2, P, Q, P1, Q1, P2, Q2, sigma, q)
+    return _refine_root(a, b, fa, fb, Ca, Sa, Cb, Sb, c, a0, a1, a2, P, Q, P1, Q1, P2, Q2,
+                        sigma, q)
 
 
 @jit
@@ -198,8 +271,12 @@ def _halley_start(a, b, fa, fb, Ca, Sa, Cb, Sb, a1, a2, P1, Q1, P2, Q2) -> float
 
 
 @jit
-def _refine_root(a, b, fa, fb, c, a0, a1, a2, P, Q, P1, Q1, P2, Q2, sigma, q) -> float:
+def _refine_root(a, b, fa, fb, Ca, Sa, Cb, Sb, c, a0, a1, a2, P, Q, P1, Q1, P2, Q2, sigma,
+                 q) -> tuple:
     """Halley's method from ``c`` inside the monotone bracket ``[a, b]`` (``fa*fb < 0``).
+
+    Returns ``(t, C, S)``: the root and ``damped_basis`` there (``Ca, Sa, Cb, Sb``
+    are the basis at the ends, returned if an end is the result).
 
     The first and second derivatives (pure coefficients ``P1, Q1`` and ``P2, Q2``)
     share ``phi``'s basis, so each iteration costs one evaluation of
@@ -228,14 +305,14 @@ def _refine_root(a, b, fa, fb, c, a0, a1, a2, P, Q, P1, Q1, P2, Q2, sigma, q) ->
         eC, eS = damped_basis(c, sigma, q)
         fc = a0 + c * (a1 + c * a2) + P * eC + Q * eS
         if fc == 0.0:
-            return c
+            return c, eC, eS
         if (fc > 0.0) == (fa > 0.0):
-            a, fa = c, fc
+            a, fa, Ca, Sa = c, fc, eC, eS
         else:
-            b, fb = c, fc
+            b, fb, Cb, Sb = c, fc, eC, eS
         if fc < 0.0 and (final or -fc <= 4e-16 * (abs(a0) + abs(c * a1) + abs(c * c * a2)
                                                  + abs(P * eC) + abs(Q * eS))):
-            return c  # the root to rounding, or phi within the rounding of its terms
+            return c, eC, eS  # the root to rounding, or phi within the rounding of its terms
         scale = max(abs(a), abs(b))
         if b - a <= 4e-16 * scale + 1e-300:
             break
@@ -270,7 +347,7 @@ def _refine_root(a, b, fa, fb, c, a0, a1, a2, P, Q, P1, Q1, P2, Q2, sigma, q) ->
                     if not (a < cn < b):
                         # the estimate lies beyond c, an end of the bracket (rounding)
                         if fc < 0.0 and abs(step) <= 4e-16 * scale:
-                            return c
+                            return c, eC, eS
                         cn = c + towards_violated
                         n_push = 2.0
                 else:
@@ -282,7 +359,9 @@ def _refine_root(a, b, fa, fb, c, a0, a1, a2, P, Q, P1, Q1, P2, Q2, sigma, q) ->
         c = cn
     # return the end on the violated (negative) side of zero so that the state is
     # consistently at or just past the switching surface
-    return b if fb <= 0.0 else a
+    if fb <= 0.0:
+        return b, Cb, Sb
+    return a, Ca, Sa
 
 
 @jit
@@ -291,62 +370,67 @@ def monotone_breakpoints(a0, a1, a2, P, Q, sigma, q, lo, hi, out, work) -> int:
 
     These are the zeros of ``phi'`` found from the closed-form zeros of the
     first pure derivative, bracketing each intermediate derivative on
-    intervals where it is monotone (:func:`monotone_breakpoints_with_basis`).
+    intervals where it is monotone (:func:`monotone_breakpoints_with_basis`;
+    ``work`` is unused, kept for the callers).
     """
     cl, sl = damped_basis(lo, sigma, q)
     ch, sh = damped_basis(hi, sigma, q)
-    return monotone_breakpoints_with_basis(a0, a1, a2, P, Q, sigma, q, lo, hi, cl, sl, ch, sh,
-                                           out, work, np.empty(MAX_ROOTS), np.empty(MAX_ROOTS))
+    bp = np.empty((BP_ROWS, out.shape[0]))
+    n = monotone_breakpoints_with_basis(a0, a1, a2, P, Q, sigma, q, lo, hi, cl, sl, ch, sh, bp)
+    for i in range(n):
+        out[i] = bp[BP_T, i]
+    return n
 
 
 @jit
-def monotone_breakpoints_with_basis(a0, a1, a2, P, Q, sigma, q, lo, hi, cl, sl, ch, sh, out,
-                                    work, out_C, out_S) -> int:
+def monotone_breakpoints_with_basis(a0, a1, a2, P, Q, sigma, q, lo, hi, cl, sl, ch, sh,
+                                    bp) -> int:
     """:func:`monotone_breakpoints` given the basis ``damped_basis`` at ``lo`` and ``hi``.
 
     The ``deg + 1``-th derivative of ``phi`` (polynomial part of degree ``deg``) is
     pure and its zeros are closed form; each lower derivative ``k = deg .. 1`` is
     monotone between consecutive zeros of the next one, so its zeros are bracketed
     and refined there. The basis at the interval's ends is given (the exact solver
-    shares it among the switching functions of a mode); it is evaluated at the
-    interior points once and serves every derivative. On return ``out_C, out_S``
-    hold the basis at the breakpoints ``out[:n]`` (``work``, ``out_C`` and ``out_S``
-    are scratch arrays of ``MAX_ROOTS`` floats).
+    shares it among the switching functions of a mode); the closed-form zeros and
+    the root search return the basis at each point, so no point is evaluated
+    twice. On return ``bp[BP_T, :n]`` are the breakpoints and ``bp[BP_C]``,
+    ``bp[BP_S]`` the basis there (``bp`` has ``BP_ROWS`` rows; the others are
+    scratch).
     """
     deg = 2 if a2 != 0.0 else (1 if a1 != 0.0 else 0)
     # the (deg + 1)-th derivative is pure: its zeros are closed form
     b0, b1, b2, bP, bQ = derivative_coefficients(deg + 1, a0, a1, a2, P, Q, sigma, q)
-    n = pure_zeros(bP, bQ, sigma, q, lo, hi, out)
-    # the basis at the current interior points; `work` receives the new ones
-    for i in range(n):
-        out_C[i], out_S[i] = damped_basis(out[i], sigma, q)
+    n = pure_zeros_with_basis(bP, bQ, sigma, q, lo, hi, bp)
+    cap = bp.shape[1]
     for k in range(deg, 0, -1):
-        # zeros of the k-th derivative; it is monotone between consecutive points of `out`
+        # zeros of the k-th derivative; it is monotone between consecutive points of
+        # bp[BP_T]; the new ones go to the BP_WORK rows
         c0, c1, c2, cP, cQ = derivative_coefficients(k, a0, a1, a2, P, Q, sigma, q)
         m = 0
         left, Cl, Sl = lo, cl, sl
         fl = c0 + lo * (c1 + lo * c2) + cP * cl + cQ * sl
         for i in range(n + 1):
             if i < n:
-                right, Cr, Sr = out[i], out_C[i], out_S[i]
+                right, Cr, Sr = bp[BP_T, i], bp[BP_C, i], bp[BP_S, i]
             else:
                 right, Cr, Sr = hi, ch, sh
             fr = c0 + right * (c1 + right * c2) + cP * Cr + cQ * Sr
-            if fl == 0.0 and left > lo and m < work.shape[0]:
-                if m == 0 or work[m - 1] < left:
-                    work[m] = left
+            if fl == 0.0 and left > lo and m < cap:
+                if m == 0 or bp[BP_WORK_T, m - 1] < left:
+                    bp[BP_WORK_T, m], bp[BP_WORK_C, m], bp[BP_WORK_S, m] = left, Cl, Sl
                     m += 1
             if (fl < 0.0 < fr) or (fr < 0.0 < fl):
-                if m < work.shape[0]:
-                    work[m] = bracketed_root_with_basis(left, right, fl, fr, Cl, Sl, Cr, Sr,
-                                                        c0, c1, c2, cP, cQ, sigma, q)
+                if m < cap:
+                    t_r, C_r, S_r = bracketed_root_with_basis(
+                        left, right, fl, fr, Cl, Sl, Cr, Sr, c0, c1, c2, cP, cQ, sigma, q)
+                    bp[BP_WORK_T, m], bp[BP_WORK_C, m], bp[BP_WORK_S, m] = t_r, C_r, S_r
                     m += 1
             left, fl, Cl, Sl = right, fr, Cr, Sr
         for i in range(m):
-            out[i] = work[i]
+            bp[BP_T, i] = bp[BP_WORK_T, i]
+            bp[BP_C, i] = bp[BP_WORK_C, i]
+            bp[BP_S, i] = bp[BP_WORK_S, i]
         n = m
-        for i in range(n):
-            out_C[i], out_S[i] = damped_basis(out[i], sigma, q)
     return n
 
 
@@ -378,15 +462,14 @@ def first_crossing_with_basis(a0, a1, a2, P, Q, sigma, q, lo, hi, tol, out, work
 
     The exact solver tests several switching functions of one mode on the same
     interval; they share the basis at its ends, which is computed once. (This
-    convenience form allocates the basis at the breakpoints; the solver's loop
-    calls :func:`monotone_breakpoints_with_basis` with its own buffers.)
+    convenience form allocates its breakpoint buffer; the solver's loop calls
+    :func:`monotone_breakpoints_with_basis` and :func:`first_crossing_and_basis`
+    with its own.)
     """
-    bp_C = np.empty(MAX_ROOTS)
-    bp_S = np.empty(MAX_ROOTS)
-    nb = monotone_breakpoints_with_basis(a0, a1, a2, P, Q, sigma, q, lo, hi, cl, sl, ch, sh,
-                                         out, work, bp_C, bp_S)
-    return first_crossing_given_breakpoints(a0, a1, a2, P, Q, sigma, q, lo, hi, tol, cl, sl,
-                                            ch, sh, out, bp_C, bp_S, nb)
+    bp = np.empty((BP_ROWS, out.shape[0]))
+    nb = monotone_breakpoints_with_basis(a0, a1, a2, P, Q, sigma, q, lo, hi, cl, sl, ch, sh, bp)
+    return first_crossing_and_basis(a0, a1, a2, P, Q, sigma, q, lo, hi, tol, cl, sl, ch, sh,
+                                    bp, nb)[0]
 
 
 @jit
@@ -399,24 +482,47 @@ def first_crossing_given_breakpoints(a0, a1, a2, P, Q, sigma, q, lo, hi, tol, cl
     Two switching functions whose non-constant parts are opposite (the two
     contact surfaces of the free zone, the two friction limits of a stuck
     capsule) have the same breakpoints, so they are found and evaluated once.
+    (Arrays form of :func:`first_crossing_and_basis`.)
+    """
+    buf = np.empty((BP_ROWS, max(n_bp, 1)))
+    for i in range(n_bp):
+        buf[BP_T, i], buf[BP_C, i], buf[BP_S, i] = bp[i], bp_C[i], bp_S[i]
+    return first_crossing_and_basis(a0, a1, a2, P, Q, sigma, q, lo, hi, tol, cl, sl, ch, sh,
+                                    buf, n_bp)[0]
+
+
+@jit
+def first_crossing_and_basis(a0, a1, a2, P, Q, sigma, q, lo, hi, tol, cl, sl, ch, sh, bp,
+                             n_bp) -> tuple:
+    """First crossing of ``phi`` in ``[lo, hi]`` given its breakpoints, and the basis there.
+
+    ``bp[BP_T, :n_bp]`` are the sorted zeros of ``phi'`` in ``(lo, hi_0)`` for some
+    ``hi_0 >= hi`` (those ``>= hi`` are ignored) and ``bp[BP_C]``, ``bp[BP_S]`` the
+    basis there (:func:`monotone_breakpoints_with_basis`); ``cl, sl`` and ``ch, sh``
+    the basis at ``lo`` and ``hi``. Two switching functions whose non-constant parts
+    are opposite (the two contact surfaces of the free zone, the two friction limits
+    of a stuck capsule) have the same breakpoints, so they are found and evaluated
+    once. Returns ``(t, C, S)`` with the basis at the crossing ``t``, or ``t = -1``
+    (and ``C, S`` meaningless) if ``phi`` stays above ``-tol``; see
+    :func:`first_crossing` for the rule.
     """
     a = lo
     Ca, Sa = cl, sl
     fa = a0 + lo * (a1 + lo * a2) + P * cl + Q * sl
     i = 0
     while True:
-        at_end = not (i < n_bp and bp[i] < hi)
+        at_end = not (i < n_bp and bp[BP_T, i] < hi)
         if at_end:
             b, Cb, Sb = hi, ch, sh
         else:
-            b, Cb, Sb = bp[i], bp_C[i], bp_S[i]
+            b, Cb, Sb = bp[BP_T, i], bp[BP_C, i], bp[BP_S, i]
         fb = a0 + b * (a1 + b * a2) + P * Cb + Q * Sb
         if fb < -tol and fb < fa:
             if fa > 0.0:
                 return bracketed_root_with_basis(a, b, fa, fb, Ca, Sa, Cb, Sb, a0, a1, a2, P, Q,
                                                  sigma, q)
-            return a
+            return a, Ca, Sa
         if at_end:
-            return -1.0
+            return -1.0, 0.0, 0.0
         a, fa, Ca, Sa = b, fb, Cb, Sb
         i += 1

@@ -33,11 +33,12 @@ import numpy as np
 
 from ._jit import jit
 from .closed_form import (
+    BP_ROWS,
     GL_NODES,
     GL_WEIGHTS,
     MAX_ROOTS,
     damped_basis,
-    first_crossing_given_breakpoints,
+    first_crossing_and_basis,
     monotone_breakpoints_with_basis,
     pure_derivative,
 )
@@ -520,9 +521,7 @@ def run_exact_track(
     e_last = 2 * n_total  # the edge at (N_0 + N_a) T
     log_cap = ev_time.shape[0]
     out = np.empty(MAX_ROOTS)
-    bp_C = np.empty(MAX_ROOTS)  # the basis at the breakpoints of the current chunk
-    bp_S = np.empty(MAX_ROOTS)
-    work = np.empty(MAX_ROOTS)
+    bp = np.empty((BP_ROWS, MAX_ROOTS))  # breakpoints of the current chunk, basis there
     fn = np.empty((6, 5))
     fn_tol = np.empty(6)
     fn_kind = np.empty(6, dtype=np.int64)
@@ -635,8 +634,13 @@ def run_exact_track(
         b_lo_C, b_lo_S = 1.0, 0.0
         t_b = -1.0  # time at which (b_C, b_S) was last evaluated
         b_C, b_S = 1.0, 0.0
+        n_lo = 0  # lo = n_lo * chunk
         while lo < h:
-            hi = min(h, lo + chunk)
+            # chunk ends at multiples of the half period pi / sqrt(q): there the basis is
+            # (+-e^{-sigma t}, 0), one exp and no cos/sin (evaluated at the exact multiple,
+            # which differs from the floating-point end in the last bits)
+            hi_full = (n_lo + 1) * chunk
+            hi = min(h, hi_full)
             best = -1.0
             best_kind = _NO_EVENT
             n_active = 0
@@ -652,7 +656,12 @@ def run_exact_track(
                 n_active += 1
                 top = hi if best < 0.0 else best
                 if t_b != top:
-                    b_C, b_S = damped_basis(top, sigma, q)
+                    if q > 0.0 and top == hi_full:
+                        e_top = math.exp(-sigma * top)
+                        b_C = e_top if n_lo % 2 == 1 else -e_top
+                        b_S = 0.0
+                    else:
+                        b_C, b_S = damped_basis(top, sigma, q)
                     t_b = top
                 # breakpoints on [lo, top] (with the basis there), shared with a function
                 # whose non-constant part is the opposite of the one that computed them
@@ -662,14 +671,15 @@ def run_exact_track(
                         and fn[j, 4] == -fn[bp_owner, 4]):
                     n_bp = monotone_breakpoints_with_basis(
                         fn[j, 0], fn[j, 1], fn[j, 2], fn[j, 3], fn[j, 4], sigma, q, lo, top,
-                        b_lo_C, b_lo_S, b_C, b_S, out, work, bp_C, bp_S)
+                        b_lo_C, b_lo_S, b_C, b_S, bp)
                     bp_owner = j
-                r = first_crossing_given_breakpoints(fn[j, 0], fn[j, 1], fn[j, 2], fn[j, 3],
-                                                     fn[j, 4], sigma, q, lo, top, fn_tol[j],
-                                                     b_lo_C, b_lo_S, b_C, b_S, out, bp_C,
-                                                     bp_S, n_bp)
+                r, r_C, r_S = first_crossing_and_basis(
+                    fn[j, 0], fn[j, 1], fn[j, 2], fn[j, 3], fn[j, 4], sigma, q, lo, top,
+                    fn_tol[j], b_lo_C, b_lo_S, b_C, b_S, bp, n_bp)
                 if r >= 0.0 and (best < 0.0 or r < best):
                     best, best_kind = r, fn_kind[j]
+                    # the basis at the crossing: the next functions' top, and the state
+                    b_C, b_S, t_b = r_C, r_S, r
             if best >= 0.0:
                 tau_event = best
                 kind = best_kind
@@ -677,6 +687,7 @@ def run_exact_track(
             if n_active == 0:
                 break
             lo = hi
+            n_lo += 1
             if t_b != lo:
                 b_C, b_S = damped_basis(lo, sigma, q)
                 t_b = lo
