@@ -27,6 +27,7 @@ import numpy as np
 from ._jit import jit
 
 _HALF_PI = 0.5 * math.pi
+_INV_PI = 1.0 / math.pi
 MAX_ROOTS = 32
 
 # 8-point Gauss-Legendre nodes and weights on [-1, 1].
@@ -156,17 +157,20 @@ def pure_zeros_with_basis(P, Q, sigma, q, lo, hi, bp) -> int:
     n = 0
     if q > 0.0:
         w = math.sqrt(q)
-        u = Q / w
+        inv_w = 1.0 / w
+        u = Q * inv_w
         theta = math.atan2(u, P)
         R = math.sqrt(P * P + u * u)
         if not (R > 0.0 and R < math.inf):  # under- or overflow of the squares
             R = math.hypot(P, u)
-        sin_theta = u / R
-        cos_theta_w = P / (R * w)
-        k = math.ceil((w * lo - theta - _HALF_PI) / math.pi)
+        inv_R = 1.0 / R
+        sin_theta = u * inv_R
+        cos_theta_w = P * inv_R * inv_w
+        # one below the first zero after lo (rounding of the product), skipped by t > lo
+        k = math.ceil((w * lo - theta - _HALF_PI) * _INV_PI) - 1.0
         sign = -1.0 if int(k) & 1 else 1.0  # (-1)^k
         while n < bp.shape[1]:
-            t = (theta + _HALF_PI + k * math.pi) / w
+            t = (theta + _HALF_PI + k * math.pi) * inv_w
             if t >= hi:
                 break
             if t > lo:
@@ -240,19 +244,20 @@ def bracketed_root_with_basis(a, b, fa, fb, Ca, Sa, Cb, Sb, a0, a1, a2, P, Q, si
 
 @jit
 def _halley_start(a, b, fa, fb, Ca, Sa, Cb, Sb, a1, a2, P1, Q1, P2, Q2) -> float:
-    """First iterate in ``(a, b)``: a Halley step from one end, else regula falsi."""
-    best = math.inf
-    c = 0.0
+    """First iterate in ``(a, b)``: a Halley step from one end, else regula falsi.
+
+    The end with the shorter Newton step is tried first, then the other one.
+    """
+    d1a = a1 + 2.0 * a2 * a + P1 * Ca + Q1 * Sa
+    d1b = a1 + 2.0 * a2 * b + P1 * Cb + Q1 * Sb
+    # |fa / d1a| <= |fb / d1b| without divisions (an end with phi' = 0 gives no step)
+    a_first = d1a != 0.0 and (d1b == 0.0 or abs(fa * d1b) <= abs(fb * d1a))
     for i in range(2):
-        if i == 0:
-            t, f, C, S = a, fa, Ca, Sa
+        if (i == 0) == a_first:
+            t, f, d1, C, S = a, fa, d1a, Ca, Sa
         else:
-            t, f, C, S = b, fb, Cb, Sb
-        d1 = a1 + 2.0 * a2 * t + P1 * C + Q1 * S
+            t, f, d1, C, S = b, fb, d1b, Cb, Sb
         if d1 == 0.0:
-            continue
-        newton = abs(f / d1)
-        if newton >= best:
             continue
         d2 = 2.0 * a2 + P2 * C + Q2 * S
         den = d1 * d1 - 0.5 * f * d2
@@ -260,10 +265,7 @@ def _halley_start(a, b, fa, fb, Ca, Sa, Cb, Sb, a1, a2, P1, Q1, P2, Q2) -> float
             continue
         cand = t - f * d1 / den
         if a < cand < b:
-            best = newton
-            c = cand
-    if best < math.inf:
-        return c
+            return cand
     c = (a * fb - b * fa) / (fb - fa)
     if not (a < c < b):
         c = 0.5 * (a + b)
@@ -338,9 +340,10 @@ def _refine_root(a, b, fa, fb, Ca, Sa, Cb, Sb, c, a0, a1, a2, P, Q, P1, Q1, P2, 
             den = d1 * d1 - 0.5 * fc * d2
             if den != 0.0:
                 step = -fc * d1 / den
-                newton = abs(fc / d1) if d1 != 0.0 else math.inf
-                small = max(abs(step), newton)
-                if small <= 1e-6 * scale and small * rate <= 1e-6:
+                # Halley's and Newton's steps both below 1e-6 of t and of 1 / rate
+                lim = 1e-6 * scale
+                if (abs(step) <= lim and abs(step) * rate <= 1e-6
+                        and abs(fc) <= lim * abs(d1) and abs(fc) * rate <= 1e-6 * abs(d1)):
                     # converged: the next iterate is the root to rounding
                     final = True
                     cn = c + step
