@@ -150,29 +150,70 @@ def initial_mode(p, F_e, x_r, v_r, v_c, P_f, g_s=0.0):
     return zone, slip
 
 
+#: Columns of the per-run table of mode constants (:func:`_mode_table`).
+_MT_K, _MT_F_OFF, _MT_M, _MT_INV_M, _MT_SIGMA, _MT_Q, _MT_W2, _MT_A, _MT_CHUNK = range(9)
+_MT_COLUMNS = 9
+
+
 @jit
-def _mode_coefficients(p, F_e, zone, slip, P_f, x0, v0, g_s=0.0):
+def _mode_table(p):
+    """Constants of the six linear modes, ``table[zone + 1, 0 if stuck else 1]``.
+
+    Stiffness, spring offset, mass, its reciprocal, ``sigma``, ``q``, ``w2 = K/m``,
+    ``a = c/m`` and the event search's chunk ``pi / sqrt(q)`` (0 when ``q <= 0``)
+    depend only on the zone and on whether the capsule is stuck; they are computed
+    once per run instead of once per event (their divisions and square roots).
+    """
+    table = np.empty((3, 2, _MT_COLUMNS))
+    for iz in range(3):
+        K, F_off = zone_stiffness_offset(iz - 1, p)
+        for s in range(2):
+            if s == 0:
+                m = p[I_MM]
+            else:
+                m = p[I_MM] * p[I_MC] / (p[I_MM] + p[I_MC])
+            a = p[I_C] / m
+            w2 = K / m
+            sigma = 0.5 * a
+            q = w2 - sigma * sigma
+            row = table[iz, s]
+            row[_MT_K] = K
+            row[_MT_F_OFF] = F_off
+            row[_MT_M] = m
+            row[_MT_INV_M] = 1.0 / m
+            row[_MT_SIGMA] = sigma
+            row[_MT_Q] = q
+            row[_MT_W2] = w2
+            row[_MT_A] = a
+            row[_MT_CHUNK] = math.pi / math.sqrt(q) if q > 0.0 else 0.0
+    return table
+
+
+@jit
+def _mode_coefficients(table, p, F_e, zone, slip, P_f, x0, v0, g_s=0.0):
     """Closed-form coefficients of ``X_r(t)`` in one mode.
 
     ``g_s = g sin(theta)`` is gravity along an inclined path (0 on the flat): it acts
     on ``X_r`` only while the capsule is stuck (``M_m X_r'' = F_i - M_m g_s``); while
-    sliding both masses feel the same acceleration and it cancels.
+    sliding both masses feel the same acceleration and it cancels. ``table`` holds
+    the mode constants (:func:`_mode_table`).
 
-    Returns ``(K, F0, m, sigma, q, a0, a1, a2, P, Q)`` with
+    Returns ``(K, F0, m, sigma, q, chunk, a0, a1, a2, P, Q)`` with
     ``X_r(t) = a0 + a1 t + a2 t^2 + e^{-sigma t}(P C + Q S)``.
     """
-    K, F_off = zone_stiffness_offset(zone, p)
-    F0 = F_e + F_off
+    s = 0 if slip == 0 else 1
+    iz = zone + 1
+    K = table[iz, s, _MT_K]
+    m = table[iz, s, _MT_M]
+    sigma = table[iz, s, _MT_SIGMA]
+    q = table[iz, s, _MT_Q]
+    w2 = table[iz, s, _MT_W2]
+    a = table[iz, s, _MT_A]
+    F0 = F_e + table[iz, s, _MT_F_OFF]
     if slip == 0:
-        m = p[I_MM]
-        b = (F0 - m * g_s) / m
+        b = (F0 - m * g_s) * table[iz, s, _MT_INV_M]
     else:
-        m = p[I_MM] * p[I_MC] / (p[I_MM] + p[I_MC])
-        b = F0 / m + slip * P_f / p[I_MC]
-    a = p[I_C] / m
-    w2 = K / m
-    sigma = 0.5 * a
-    q = w2 - sigma * sigma
+        b = F0 * table[iz, s, _MT_INV_M] + slip * P_f / p[I_MC]
     if w2 > 0.0:
         xe = b / w2
         a0, a1, a2 = xe, 0.0, 0.0
@@ -187,7 +228,7 @@ def _mode_coefficients(p, F_e, zone, slip, P_f, x0, v0, g_s=0.0):
         a0, a1, a2 = 0.0, 0.0, 0.5 * b
         P = x0
         Q = v0
-    return K, F0, m, sigma, q, a0, a1, a2, P, Q
+    return K, F0, m, sigma, q, table[iz, s, _MT_CHUNK], a0, a1, a2, P, Q
 
 
 @jit
@@ -523,6 +564,7 @@ def run_exact_track(
     out = np.empty(MAX_ROOTS)
     bp = np.empty((BP_ROWS, MAX_ROOTS))  # breakpoints of the current chunk, basis there
     fn = np.empty((6, 5))
+    modes = _mode_table(p)
     fn_tol = np.empty(6)
     fn_kind = np.empty(6, dtype=np.int64)
     fn_done = np.zeros(6, dtype=np.bool_)
@@ -558,8 +600,8 @@ def run_exact_track(
         h = t_edge - t
         if h < 0.0:
             h = 0.0
-        K, F0, m, sigma, q, a0, a1, a2, P, Q = _mode_coefficients(p, F_e, zone, slip, P_f, x, v,
-                                                                  g_s)
+        K, F0, m, sigma, q, chunk, a0, a1, a2, P, Q = _mode_coefficients(
+            modes, p, F_e, zone, slip, P_f, x, v, g_s)
         Pv, Qv = pure_derivative(P, Q, sigma, q)
         # velocity poly part: (a1, 2 a2, 0); V_r(t) = a1 + 2 a2 t + e^{-st}(Pv C + Qv S)
         p0 = M_m * v + M * vc  # total momentum
@@ -620,9 +662,7 @@ def run_exact_track(
                 nf = _set_fn(fn, fn_tol, fn_kind, nf, xc0 - b_lo, xc1, xc2, xcP, xcQ,
                              tol, EV_SEGMENT_BACKWARD)
         # ---- event search, chunked so that each chunk holds few oscillations
-        if q > 0.0:
-            chunk = math.pi / math.sqrt(q)
-        else:
+        if q <= 0.0:
             chunk = h + 1.0
         for j in range(nf):
             fn_done[j] = False
