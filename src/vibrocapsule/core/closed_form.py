@@ -133,6 +133,11 @@ def pure_zeros(P, Q, sigma, q, lo, hi, out) -> int:
     return 0
 
 
+# The three small steps of the first-crossing search called once per switching function
+# and chunk (`first_crossing_and_basis`, `bracketed_root_with_basis`, `_halley_start`)
+# are inlined into their callers by numba (``inline="always"``): about 4 % of the exact
+# solver's time, for about 1.4 s more compilation of each kernel that embeds them.
+
 #: Rows of the breakpoint buffer ``bp`` (shape ``(BP_ROWS, MAX_ROOTS)``): the points and
 #: the basis ``damped_basis`` there, then the same for the search's next level. One
 #: buffer instead of six arrays: numba counts references of every array argument of
@@ -219,7 +224,7 @@ def bracketed_root(a, b, fa, fb, a0, a1, a2, P, Q, sigma, q) -> float:
                         Q2, sigma, q)[0]
 
 
-@jit
+@jit(inline="always")
 def bracketed_root_with_basis(a, b, fa, fb, Ca, Sa, Cb, Sb, a0, a1, a2, P, Q, sigma,
                               q) -> tuple:
     """:func:`bracketed_root` given the basis ``damped_basis`` at both ends.
@@ -242,7 +247,7 @@ def bracketed_root_with_basis(a, b, fa, fb, Ca, Sa, Cb, Sb, a0, a1, a2, P, Q, si
                         sigma, q)
 
 
-@jit
+@jit(inline="always")
 def _halley_start(a, b, fa, fb, Ca, Sa, Cb, Sb, a1, a2, P1, Q1, P2, Q2) -> float:
     """First iterate in ``(a, b)``: a Halley step from one end, else regula falsi.
 
@@ -494,7 +499,7 @@ def first_crossing_given_breakpoints(a0, a1, a2, P, Q, sigma, q, lo, hi, tol, cl
                                     buf, n_bp)[0]
 
 
-@jit
+@jit(inline="always")
 def first_crossing_and_basis(a0, a1, a2, P, Q, sigma, q, lo, hi, tol, cl, sl, ch, sh, bp,
                              n_bp) -> tuple:
     """First crossing of ``phi`` in ``[lo, hi]`` given its breakpoints, and the basis there.
