@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -127,3 +129,40 @@ def test_breakpoints_with_basis_equal_the_plain_search(coeffs, sigma, q, length)
         want = damped_basis(got[i], sigma, q)
         assert C[i] == pytest.approx(want[0], rel=1e-9, abs=1e-12)
         assert S[i] == pytest.approx(want[1], rel=1e-9, abs=1e-12)
+
+
+@settings(max_examples=300, deadline=None)
+@given(_coefficient, _coefficient, st.floats(0.0, 5.0), st.floats(0.1, 400.0),
+       st.floats(0.0, 10.0), st.floats(0.01, 10.0))
+def test_zero_progression_from_the_phase_equals_pure_zeros(P, Q, sigma, q, lo, length):
+    """The cached phase gives pure_zeros' zeros on any later interval, and the basis there."""
+    from vibrocapsule.core.closed_form import (
+        BP_C,
+        BP_ROWS,
+        BP_S,
+        BP_T,
+        pure_phase,
+        pure_zeros,
+        pure_zeros_from_phase,
+    )
+
+    if P == 0.0 and Q == 0.0:
+        return
+    hi = lo + length
+    want = np.empty(MAX_ROOTS)
+    n = pure_zeros(P, Q, sigma, q, lo, hi, want)
+    w = math.sqrt(q)
+    phase = pure_phase(P, Q, 1.0 / w)
+    buf = np.empty((BP_ROWS, MAX_ROOTS))
+    m = pure_zeros_from_phase(*phase, w, 1.0 / w, sigma, lo, hi, buf)
+    # a zero within rounding of an end may be counted on either side of it
+    inner = [t for t in want[:n] if lo + 1e-12 * hi < t < hi - 1e-12 * hi]
+    got = buf[BP_T, :m]
+    assert len(inner) <= m <= n + 1
+    for t in inner:
+        assert np.min(np.abs(got - t)) <= 1e-13 * max(t, 1.0)
+    for i in range(m):
+        C, S = damped_basis(got[i], sigma, q)
+        assert buf[BP_C, i] == pytest.approx(C, rel=1e-9, abs=1e-12)
+        assert buf[BP_S, i] == pytest.approx(S, rel=1e-9, abs=1e-12)
+        assert abs(P * buf[BP_C, i] + Q * buf[BP_S, i]) <= 1e-12 * (abs(P) + abs(Q) / w)

@@ -147,6 +147,49 @@ BP_ROWS = 6
 
 
 @jit
+def pure_phase(P, Q, inv_w) -> tuple:
+    """``(theta, sin(theta), cos(theta) / w)`` of ``P cos(wt) + (Q/w) sin(wt) = R cos(wt - theta)``.
+
+    For an oscillatory pure part (``q > 0``, ``inv_w = 1 / sqrt(q)``, ``(P, Q) != 0``):
+    the zero progression of :func:`pure_zeros_from_phase`. It is fixed within a mode,
+    so the solver computes it once per switching function and segment.
+    """
+    u = Q * inv_w
+    theta = math.atan2(u, P)
+    R = math.sqrt(P * P + u * u)
+    if not (R > 0.0 and R < math.inf):  # under- or overflow of the squares
+        R = math.hypot(P, u)
+    inv_R = 1.0 / R
+    return theta, u * inv_R, P * inv_R * inv_w
+
+
+@jit
+def pure_zeros_from_phase(theta, sin_theta, cos_theta_w, w, inv_w, sigma, lo, hi, bp) -> int:
+    """Zeros in ``(lo, hi)`` of an oscillatory pure part given its phase (:func:`pure_phase`).
+
+    Zero ``k`` is at ``w t_k = theta + pi/2 + k pi``; its times go to ``bp[BP_T]`` and the
+    basis there to ``bp[BP_C], bp[BP_S]`` (see :func:`pure_zeros_with_basis`).
+    """
+    n = 0
+    # one below the first zero after lo (rounding of the product), skipped by t > lo
+    k = math.ceil((w * lo - theta - _HALF_PI) * _INV_PI) - 1.0
+    sign = -1.0 if int(k) & 1 else 1.0  # (-1)^k
+    while n < bp.shape[1]:
+        t = (theta + _HALF_PI + k * math.pi) * inv_w
+        if t >= hi:
+            break
+        if t > lo:
+            e = math.exp(-sigma * t)
+            bp[BP_T, n] = t
+            bp[BP_C, n] = -sign * e * sin_theta
+            bp[BP_S, n] = sign * e * cos_theta_w
+            n += 1
+        k += 1
+        sign = -sign
+    return n
+
+
+@jit
 def pure_zeros_with_basis(P, Q, sigma, q, lo, hi, bp) -> int:
     """:func:`pure_zeros` into ``bp[BP_T]``, with ``damped_basis`` there in ``bp[BP_C], bp[BP_S]``.
 
@@ -159,34 +202,11 @@ def pure_zeros_with_basis(P, Q, sigma, q, lo, hi, bp) -> int:
     """
     if P == 0.0 and Q == 0.0:
         return 0
-    n = 0
     if q > 0.0:
         w = math.sqrt(q)
         inv_w = 1.0 / w
-        u = Q * inv_w
-        theta = math.atan2(u, P)
-        R = math.sqrt(P * P + u * u)
-        if not (R > 0.0 and R < math.inf):  # under- or overflow of the squares
-            R = math.hypot(P, u)
-        inv_R = 1.0 / R
-        sin_theta = u * inv_R
-        cos_theta_w = P * inv_R * inv_w
-        # one below the first zero after lo (rounding of the product), skipped by t > lo
-        k = math.ceil((w * lo - theta - _HALF_PI) * _INV_PI) - 1.0
-        sign = -1.0 if int(k) & 1 else 1.0  # (-1)^k
-        while n < bp.shape[1]:
-            t = (theta + _HALF_PI + k * math.pi) * inv_w
-            if t >= hi:
-                break
-            if t > lo:
-                e = math.exp(-sigma * t)
-                bp[BP_T, n] = t
-                bp[BP_C, n] = -sign * e * sin_theta
-                bp[BP_S, n] = sign * e * cos_theta_w
-                n += 1
-            k += 1
-            sign = -sign
-        return n
+        theta, sin_theta, cos_theta_w = pure_phase(P, Q, inv_w)
+        return pure_zeros_from_phase(theta, sin_theta, cos_theta_w, w, inv_w, sigma, lo, hi, bp)
     # at most one zero (pure_zeros' other branches, written into bp)
     if q < 0.0:
         if Q == 0.0:

@@ -41,6 +41,8 @@ from .closed_form import (
     first_crossing_and_basis,
     monotone_breakpoints_with_basis,
     pure_derivative,
+    pure_phase,
+    pure_zeros_from_phase,
 )
 from .codes import (
     EV_BACKWARD_ENTER,
@@ -96,6 +98,11 @@ from .forces import (
 )
 
 _NO_EVENT = 0
+# what is known of the zeros of a switching function's derivative within a segment
+_PHASE_NONE = 0  # not an oscillatory pure part over a constant: the general search
+_PHASE_UNKNOWN = 1  # one: phase not yet computed
+_PHASE_KNOWN = 2  # phase in fn_phase
+_PHASE_FLAT = 3  # the derivative is zero
 _EDGE = -1
 _MAX_ZERO_LENGTH_EVENTS = 32
 
@@ -393,21 +400,6 @@ def _set_fn(fn, fn_tol, fn_kind, n, c0, c1, c2, cP, cQ, tol, kind) -> int:
 
 
 @jit
-def _stays_valid_after(c0, c1, c2, cP, cQ, sigma, q, t, tol) -> bool:
-    """Whether ``phi(s) >= -tol`` for every ``s >= t``, from the decay envelope.
-
-    Applies to an oscillatory pure part over a constant (``c1 = c2 = 0``, ``q > 0``):
-    ``|e^{-sigma s}(P C + Q S)| <= e^{-sigma s} sqrt(P^2 + Q^2/q)``, non-increasing.
-    A mode resting near equilibrium (the shaft pressed on a constraint, the capsule
-    stuck) is thus not scanned oscillation by oscillation up to the next PWM edge.
-    """
-    if c1 != 0.0 or c2 != 0.0 or q <= 0.0 or sigma <= 0.0:
-        return False
-    envelope = math.sqrt(cP * cP + cQ * cQ / q) * math.exp(-sigma * t)
-    return c0 - envelope >= -tol
-
-
-@jit
 def _window_start(summary, x, v, xc, vc, p):
     """Record the state and energies at ``N_0 T``, the start of the averaging window."""
     summary[S_XC_WINDOW_START] = xc
@@ -568,6 +560,10 @@ def run_exact_track(
     fn_tol = np.empty(6)
     fn_kind = np.empty(6, dtype=np.int64)
     fn_done = np.zeros(6, dtype=np.bool_)
+    fn_envelope = np.empty(6)  # decay envelope amplitude (-1: none)
+    fn_phase = np.empty((6, 3))  # phase of phi' (pure_phase)
+    fn_phase_state = np.empty(6, dtype=np.int64)
+    w_seg = inv_w_seg = 0.0
 
     xm0, xc, vm0, vc = state0[0], state0[1], state0[2], state0[3]
     x = xm0 - xc
@@ -664,8 +660,21 @@ def run_exact_track(
         # ---- event search, chunked so that each chunk holds few oscillations
         if q <= 0.0:
             chunk = h + 1.0
+        if q > 0.0:
+            w_seg = math.sqrt(q)
+            inv_w_seg = 1.0 / w_seg
         for j in range(nf):
             fn_done[j] = False
+            # a constant plus an oscillatory pure part: its decay envelope (no crossing
+            # once it has decayed) and the zeros of its derivative (its breakpoints),
+            # whose phase is computed at the first chunk and reused in the others
+            fn_phase_state[j] = _PHASE_UNKNOWN
+            fn_envelope[j] = -1.0
+            if q > 0.0 and fn[j, 1] == 0.0 and fn[j, 2] == 0.0:
+                if sigma > 0.0:
+                    fn_envelope[j] = math.sqrt(fn[j, 3] * fn[j, 3] + fn[j, 4] * fn[j, 4] / q)
+            else:
+                fn_phase_state[j] = _PHASE_NONE
         tau_event = h
         kind = _EDGE
         lo = 0.0
@@ -681,6 +690,7 @@ def run_exact_track(
             # which differs from the floating-point end in the last bits)
             hi_full = (n_lo + 1) * chunk
             hi = min(h, hi_full)
+            decay_lo = -1.0  # e^{-sigma lo}, when a decay envelope needs it
             best = -1.0
             best_kind = _NO_EVENT
             n_active = 0
@@ -689,10 +699,12 @@ def run_exact_track(
             for j in range(nf):
                 if fn_done[j]:
                     continue
-                if _stays_valid_after(fn[j, 0], fn[j, 1], fn[j, 2], fn[j, 3], fn[j, 4], sigma,
-                                      q, lo, fn_tol[j]):
-                    fn_done[j] = True  # decayed: provably no crossing before the edge
-                    continue
+                if fn_envelope[j] >= 0.0:
+                    if decay_lo < 0.0:
+                        decay_lo = math.exp(-sigma * lo)
+                    if fn[j, 0] - fn_envelope[j] * decay_lo >= -fn_tol[j]:
+                        fn_done[j] = True  # decayed: provably no crossing before the edge
+                        continue
                 n_active += 1
                 top = hi if best < 0.0 else best
                 if t_b != top:
@@ -709,9 +721,26 @@ def run_exact_track(
                 if not (bp_owner >= 0 and fn[j, 1] == -fn[bp_owner, 1]
                         and fn[j, 2] == -fn[bp_owner, 2] and fn[j, 3] == -fn[bp_owner, 3]
                         and fn[j, 4] == -fn[bp_owner, 4]):
-                    n_bp = monotone_breakpoints_with_basis(
-                        fn[j, 0], fn[j, 1], fn[j, 2], fn[j, 3], fn[j, 4], sigma, q, lo, top,
-                        b_lo_C, b_lo_S, b_C, b_S, bp)
+                    if fn_phase_state[j] == _PHASE_NONE:
+                        n_bp = monotone_breakpoints_with_basis(
+                            fn[j, 0], fn[j, 1], fn[j, 2], fn[j, 3], fn[j, 4], sigma, q, lo, top,
+                            b_lo_C, b_lo_S, b_C, b_S, bp)
+                    else:
+                        # the zeros of phi' = pure(P', Q'), from its phase (closed form)
+                        if fn_phase_state[j] == _PHASE_UNKNOWN:
+                            P1, Q1 = pure_derivative(fn[j, 3], fn[j, 4], sigma, q)
+                            if P1 == 0.0 and Q1 == 0.0:
+                                fn_phase_state[j] = _PHASE_FLAT
+                            else:
+                                fn_phase[j, 0], fn_phase[j, 1], fn_phase[j, 2] = pure_phase(
+                                    P1, Q1, inv_w_seg)
+                                fn_phase_state[j] = _PHASE_KNOWN
+                        if fn_phase_state[j] == _PHASE_FLAT:
+                            n_bp = 0
+                        else:
+                            n_bp = pure_zeros_from_phase(fn_phase[j, 0], fn_phase[j, 1],
+                                                         fn_phase[j, 2], w_seg, inv_w_seg,
+                                                         sigma, lo, top, bp)
                     bp_owner = j
                 r, r_C, r_S = first_crossing_and_basis(
                     fn[j, 0], fn[j, 1], fn[j, 2], fn[j, 3], fn[j, 4], sigma, q, lo, top,
