@@ -313,7 +313,8 @@ def _refine_root(a, b, fa, fb, Ca, Sa, Cb, Sb, c, a0, a1, a2, P, Q, P1, Q1, P2, 
 
     Halley's method converges cubically: once its step and Newton's are below
     ``1e-6`` of the time scale (of ``t`` and of ``1 / (sigma + sqrt|q|)``), the
-    next iterate, taken without a push, is the root to rounding. If it lies on the
+    next iterate, pushed by about an ulp towards the violated end only, is the root
+    to rounding. If it lies on the
     violated side (``phi < 0``) it is returned; if not (rounding), the search
     steps from it towards the violated end by 1, 2, 4, ... pushes and returns the
     first iterate there. An iterate on the violated side where ``|phi|`` is below
@@ -369,9 +370,10 @@ def _refine_root(a, b, fa, fb, Ca, Sa, Cb, Sb, c, a0, a1, a2, P, Q, P1, Q1, P2, 
                 lim = 1e-6 * scale
                 if (abs(step) <= lim and abs(step) * rate <= 1e-6
                         and abs(fc) <= lim * abs(d1) and abs(fc) * rate <= 1e-6 * abs(d1)):
-                    # converged: the next iterate is the root to rounding
+                    # converged: the next iterate is the root to rounding; nudged by about
+                    # an ulp towards the violated end, so that it usually lies there
                     final = True
-                    cn = c + step
+                    cn = c + step + towards_violated
                     if not (a < cn < b):
                         # the estimate lies beyond c, an end of the bracket (rounding)
                         if fc < 0.0 and abs(step) <= 4e-16 * scale:
