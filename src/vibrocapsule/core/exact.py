@@ -158,8 +158,9 @@ def initial_mode(p, F_e, x_r, v_r, v_c, P_f, g_s=0.0):
 
 
 #: Columns of the per-run table of mode constants (:func:`_mode_table`).
-_MT_K, _MT_F_OFF, _MT_M, _MT_INV_M, _MT_SIGMA, _MT_Q, _MT_W2, _MT_A, _MT_CHUNK = range(9)
-_MT_COLUMNS = 9
+(_MT_K, _MT_F_OFF, _MT_M, _MT_INV_M, _MT_SIGMA, _MT_Q, _MT_W2, _MT_A, _MT_CHUNK, _MT_INV_W2,
+ _MT_INV_Q) = range(11)
+_MT_COLUMNS = 11
 
 
 @jit
@@ -167,7 +168,8 @@ def _mode_table(p):
     """Constants of the six linear modes, ``table[zone + 1, 0 if stuck else 1]``.
 
     Stiffness, spring offset, mass, its reciprocal, ``sigma``, ``q``, ``w2 = K/m``,
-    ``a = c/m`` and the event search's chunk ``pi / sqrt(q)`` (0 when ``q <= 0``)
+    ``a = c/m``, the event search's chunk ``pi / sqrt(q)`` (0 when ``q <= 0``), ``1/w2``
+    and ``1/q`` (0 when zero)
     depend only on the zone and on whether the capsule is stuck; they are computed
     once per run instead of once per event (their divisions and square roots).
     """
@@ -193,6 +195,8 @@ def _mode_table(p):
             row[_MT_W2] = w2
             row[_MT_A] = a
             row[_MT_CHUNK] = math.pi / math.sqrt(q) if q > 0.0 else 0.0
+            row[_MT_INV_W2] = 1.0 / w2 if w2 > 0.0 else 0.0
+            row[_MT_INV_Q] = 1.0 / q if q != 0.0 else 0.0
     return table
 
 
@@ -222,7 +226,7 @@ def _mode_coefficients(table, p, F_e, zone, slip, P_f, x0, v0, g_s=0.0):
     else:
         b = F0 * table[iz, s, _MT_INV_M] + slip * P_f / p[I_MC]
     if w2 > 0.0:
-        xe = b / w2
+        xe = b * table[iz, s, _MT_INV_W2]
         a0, a1, a2 = xe, 0.0, 0.0
         P = x0 - xe
         Q = v0 + sigma * P
@@ -660,6 +664,7 @@ def run_exact_track(
         # ---- event search, chunked so that each chunk holds few oscillations
         if q <= 0.0:
             chunk = h + 1.0
+        s_mode = 0 if slip == 0 else 1
         if q > 0.0:
             w_seg = math.sqrt(q)
             inv_w_seg = 1.0 / w_seg
@@ -672,7 +677,9 @@ def run_exact_track(
             fn_envelope[j] = -1.0
             if q > 0.0 and fn[j, 1] == 0.0 and fn[j, 2] == 0.0:
                 if sigma > 0.0:
-                    fn_envelope[j] = math.sqrt(fn[j, 3] * fn[j, 3] + fn[j, 4] * fn[j, 4] / q)
+                    fn_envelope[j] = math.sqrt(fn[j, 3] * fn[j, 3]
+                                               + fn[j, 4] * fn[j, 4] * modes[zone + 1, s_mode,
+                                                                             _MT_INV_Q])
             else:
                 fn_phase_state[j] = _PHASE_NONE
         tau_event = h
