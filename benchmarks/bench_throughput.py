@@ -12,11 +12,15 @@
 5. Memory: peak traced memory of one block of index-only runs against the number of
    periods and of runs.
 
-Wall times on a shared machine are only meaningful when its load is low; the CPU
+With ``--before SRC`` (the ``src/`` folder of an earlier version, e.g. from
+``git archive``), sections 1-2 and the grid on ``simulate_many`` are measured with
+both versions in the same run (the earlier one in a subprocess) and printed side by
+side. Wall times on a shared machine are only meaningful when its load is low; the CPU
 times (``time.process_time`` of this process, plus the workers' for the pool and
 Dask) are printed next to them. Run::
 
-    .venv/bin/python benchmarks/bench_throughput.py [--basin 200]   # after make test
+    .venv/bin/python benchmarks/bench_throughput.py [--basin 200] [--sections 1,2,3]
+        [--before /tmp/old/src]   # after make test
 """
 
 from __future__ import annotations
@@ -54,11 +58,9 @@ def _best(fn, repeat=3):
     return best_wall, best_cpu, out
 
 
-def kernel_table() -> None:
-    print("\n## 1. Exact vs Euler T/10^4, per simulated period (CPU time, best of runs)\n")
-    print("| case | exact [us/period] | events/period | exact [ns/event] | "
-          "Euler T/1e4 [us/period] | Euler / exact |")
-    print("|---|---:|---:|---:|---:|---:|")
+def measure_kernel() -> dict:
+    """Sections 1-2 and the Fig. 14 grid on ``simulate_many``: the numbers, for one package."""
+    out = {"cases": {}, "freq": {}}
     for name, exc in CASES:
         p = get_preset(name)
         simulate(p, exc, transient_periods=1, periods=1)
@@ -67,9 +69,8 @@ def kernel_table() -> None:
             p, exc, transient_periods=100, periods=900, record_events=False), 5)
         _, c_eu, _ = _best(lambda p=p, exc=exc: simulate(
             p, exc, transient_periods=10, periods=90, method="euler"), 2)
-        per_ex, per_eu = c_ex / 1000, c_eu / 100
-        print(f"| {name} f={exc.f:g} Hz | {per_ex * 1e6:.2f} | {r.n_events / 1000:.1f} | "
-              f"{c_ex / r.n_events * 1e9:.0f} | {per_eu * 1e6:.1f} | {per_eu / per_ex:.0f}x |")
+        out["cases"][name] = {"f": exc.f, "exact_period": c_ex / 1000, "events": r.n_events,
+                              "euler_period": c_eu / 100}
     p, exc = CASES[0]
     p = get_preset(p)
     _, c_log, _ = _best(lambda: simulate(p, exc, transient_periods=100, periods=900), 5)
@@ -78,22 +79,83 @@ def kernel_table() -> None:
     t = np.linspace(0.0, 1000 / exc.f, 100_000)
     _, c_dense, _ = _best(lambda: simulate(p, exc, transient_periods=100, periods=900,
                                            record_events=False, t_eval=t), 5)
-    print(f"\ncase1, 1,000 periods: no log {c_nolog * 1e3:.2f} ms, event log "
-          f"{c_log * 1e3:.2f} ms, dense output at 100,000 times {c_dense * 1e3:.2f} ms CPU")
-
-
-def frequency_table() -> None:
-    print("\n## 2. Cost per period against frequency (standard capsule, P_d = 70 mN, "
-          "37 duty cycles, N_0 = N_a = 50, 1 thread, CPU time)\n")
-    print("| f [Hz] | us/period | events/period | ns/event |")
-    print("|---:|---:|---:|---:|")
+    out["log"] = {"nolog": c_nolog, "log": c_log, "dense": c_dense}
     p = get_preset("standard")
     for f in (0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 30.0, 40.0):
         exc = np.column_stack([np.full(FIG14_D.size, 0.07), np.full(FIG14_D.size, f), FIG14_D])
         _, cpu, r = _best(lambda exc=exc: simulate_many(p, exc, strobe="none", n_threads=1), 2)
-        n_per = FIG14_D.size * 100
-        ev = int(r.n_events.sum())
-        print(f"| {f:g} | {cpu / n_per * 1e6:.2f} | {ev / n_per:.1f} | {cpu / ev * 1e9:.0f} |")
+        out["freq"][str(f)] = {"cpu": cpu, "periods": FIG14_D.size * 100,
+                               "events": int(r.n_events.sum())}
+    exc = _fig14_excitations()
+    simulate_many(p, exc[:4], transient_periods=1, periods=1)
+    for threads in (1, 2):
+        w, c, r = _best(lambda threads=threads: simulate_many(p, exc, strobe="none",
+                                                              n_threads=threads), 2)
+        out[f"fig14_{threads}"] = {"wall": w, "cpu": c, "events": int(r.n_events.sum())}
+    return out
+
+
+def _fig14_excitations() -> np.ndarray:
+    F, DD = np.meshgrid(FIG14_F, FIG14_D, indexing="ij")
+    return np.column_stack([np.full(F.size, 0.07), F.ravel(), DD.ravel()])
+
+
+def _measure_before(src: str) -> dict:
+    """:func:`measure_kernel` with the package in ``src`` (an earlier version), in a subprocess."""
+    import json
+    import subprocess
+    import sys
+
+    env = {**os.environ, "PYTHONPATH": src}
+    res = subprocess.run([sys.executable, __file__, "--kernel-json"], env=env, check=True,
+                         capture_output=True, text=True)
+    return json.loads(res.stdout.strip().splitlines()[-1])
+
+
+def kernel_tables(now: dict, before: dict | None) -> None:
+    """Print sections 1-2 (and the Fig. 14 grid on simulate_many), before and now."""
+    def pair(x_before, x_now, fmt):
+        return fmt.format(x_now) if before is None else \
+            f"{fmt.format(x_before)} -> {fmt.format(x_now)}"
+
+    print("\n## 1. Exact vs Euler T/10^4, per simulated period (CPU time, best of runs)\n")
+    if before is not None:
+        print("(before -> now: the package in --before, measured in this run, and this one)\n")
+    print("| case | exact [us/period] | events/period | exact [ns/event] | "
+          "Euler T/1e4 [us/period] | Euler / exact |")
+    print("|---|---:|---:|---:|---:|---:|")
+    for name, exc in CASES:
+        n = now["cases"][name]
+        b = before["cases"][name] if before else n
+        per = (b["exact_period"] * 1e6, n["exact_period"] * 1e6)
+        ev = (b["exact_period"] * 1000 / b["events"] * 1e9,
+              n["exact_period"] * 1000 / n["events"] * 1e9)
+        ratio = (b["euler_period"] / b["exact_period"], n["euler_period"] / n["exact_period"])
+        print(f"| {name} f={exc.f:g} Hz | {pair(*per, '{:.2f}')} | {n['events'] / 1000:.1f} | "
+              f"{pair(*ev, '{:.0f}')} | {n['euler_period'] * 1e6:.1f} | "
+              f"{pair(*ratio, '{:.0f}x')} |")
+    lg = now["log"]
+    print(f"\ncase1, 1,000 periods: no log {lg['nolog'] * 1e3:.2f} ms, event log "
+          f"{lg['log'] * 1e3:.2f} ms, dense output at 100,000 times {lg['dense'] * 1e3:.2f} ms CPU")
+    print("\n## 2. Cost per period against frequency (standard capsule, P_d = 70 mN, "
+          "37 duty cycles, N_0 = N_a = 50, 1 thread, CPU time)\n")
+    print("| f [Hz] | us/period | events/period | ns/event |")
+    print("|---:|---:|---:|---:|")
+    for f, n in now["freq"].items():
+        b = before["freq"][f] if before else n
+        per = (b["cpu"] / b["periods"] * 1e6, n["cpu"] / n["periods"] * 1e6)
+        ev = (b["cpu"] / b["events"] * 1e9, n["cpu"] / n["events"] * 1e9)
+        print(f"| {float(f):g} | {pair(*per, '{:.2f}')} | {n['events'] / n['periods']:.1f} | "
+              f"{pair(*ev, '{:.0f}')} |")
+    if before is not None:
+        print("\nFig. 14 grid on simulate_many (2,960 points x 100 periods), before -> now:\n")
+        print("| threads | wall [s] | CPU [s] | ns/event (CPU) |")
+        print("|---:|---:|---:|---:|")
+        for threads in (1, 2):
+            n, b = now[f"fig14_{threads}"], before[f"fig14_{threads}"]
+            print(f"| {threads} | {pair(b['wall'], n['wall'], '{:.2f}')} | "
+                  f"{pair(b['cpu'], n['cpu'], '{:.2f}')} | "
+                  f"{pair(b['cpu'] / b['events'] * 1e9, n['cpu'] / n['events'] * 1e9, '{:.0f}')} |")
 
 
 def fig14_table() -> None:
@@ -103,8 +165,7 @@ def fig14_table() -> None:
 
     print("\n## 3. Fig. 14 grid, 2,960 points x 100 periods (best of 2)\n")
     p = get_preset("standard")
-    F, DD = np.meshgrid(FIG14_F, FIG14_D, indexing="ij")
-    exc = np.column_stack([np.full(F.size, 0.07), F.ravel(), DD.ravel()])
+    exc = _fig14_excitations()
     simulate_many(p, exc[:4], transient_periods=1, periods=1)
     rows = []
     w1, c1, r1 = _best(lambda: simulate_many(p, exc, strobe="none", n_threads=1), 2)
@@ -183,14 +244,29 @@ def memory_table() -> None:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--basin", type=int, default=200, help="basin points per axis (0: skip)")
+    ap.add_argument("--sections", default="1,2,3,4,5", help="sections to run, e.g. 1,2,3")
+    ap.add_argument("--before", metavar="SRC", default=None,
+                    help="the src/ folder of an earlier version (e.g. from git archive): "
+                         "sections 1-2 and the grid on simulate_many are also measured with "
+                         "it, in a subprocess of this run, and printed as before -> now")
+    ap.add_argument("--kernel-json", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if args.kernel_json:  # the measurements of the --before package, for the parent run
+        import json
+
+        print(json.dumps(measure_kernel()))
+        return
+    sections = {int(x) for x in args.sections.split(",")}
     print(f"machine: {os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f} (1 min)")
-    kernel_table()
-    frequency_table()
-    fig14_table()
-    if args.basin:
+    if sections & {1, 2}:
+        before = _measure_before(args.before) if args.before else None
+        kernel_tables(measure_kernel(), before)
+    if 3 in sections:
+        fig14_table()
+    if 4 in sections and args.basin:
         basin_table(args.basin)
-    memory_table()
+    if 5 in sections:
+        memory_table()
     print(f"\nload average at the end: {os.getloadavg()[0]:.2f}")
 
 
