@@ -175,3 +175,27 @@ def test_bracketed_root_converges_across_a_flat_stretch():
     root = bracketed_root(0.0, 0.5, fl, fr, *c, sigma, q)
     assert abs(evaluate(root, *c, sigma, q)) < 1e-12
     assert 0.0195 < root < 0.0196
+
+
+@pytest.mark.parametrize(("sigma", "q", "tau"), [(17.4, 2.33e3, 9.5e-3), (40.0, 100.0, 1.8e-2),
+                                                 (30.0, 0.0, 2.5e-2), (60.0, -400.0, 1.2e-2)])
+def test_damping_integral_near_critical_damping_matches_quad(sigma, q, tau):
+    """Where the closed form cancels (sqrt|q| tau < 0.5) the Taylor series replaces
+    Gauss-Legendre up to (sigma + sqrt|q|) tau <= 1 (oracle: scipy.quad of V_r^2)."""
+    from scipy.integrate import quad
+
+    from vibrocapsule.core.closed_form import pure_derivative
+    from vibrocapsule.core.exact import TAYLOR_RADIUS, TAYLOR_RADIUS_MAX, damping_integral
+
+    rq = math.sqrt(abs(q))
+    assert rq * tau < 0.5 and TAYLOR_RADIUS < (sigma + rq) * tau <= TAYLOR_RADIUS_MAX
+    P, Q = 1.3e-3, -0.4
+    Pv, Qv = pure_derivative(P, Q, sigma, q)
+    beta = 2e-3
+    got = damping_integral(tau, 0.5, sigma, q, 0.0, beta, 0.0, P, Q, Pv, Qv)
+
+    def v2(t):
+        return (beta + evaluate(t, 0.0, 0.0, 0.0, Pv, Qv, sigma, q)) ** 2
+
+    ref, _ = quad(v2, 0.0, tau, epsabs=0.0, epsrel=1e-13)
+    assert got == pytest.approx(0.5 * ref, rel=1e-12)

@@ -272,7 +272,9 @@ def damping_integral_quadrature(tau, c, sigma, q, a0, a1, a2, P, Q, Pv, Qv) -> f
 
 
 TAYLOR_RADIUS = 0.5
-_TAYLOR_TERMS = 18
+#: Radius up to which the Taylor series replaces quadrature (where the closed form cancels).
+TAYLOR_RADIUS_MAX = 1.0
+_TAYLOR_TERMS = 26
 #: 1/k! and 1/(n+1) for the Taylor damping integral (constants: no division in the loops).
 _INV_FACTORIAL = np.array([1.0 / math.factorial(k) for k in range(_TAYLOR_TERMS)])
 _INV_NEXT = np.array([1.0 / (n + 1.0) for n in range(2 * _TAYLOR_TERMS)])
@@ -288,7 +290,11 @@ def _damping_integral_taylor(tau, c, sigma, q, a1, a2, Pv, Qv, g) -> float:
     ``(sigma + sqrt|q|) tau <= 0.5``, where every characteristic exponent times
     ``tau`` is at most 0.5: 18 terms leave a remainder below ``0.5^18/18! ~ 6e-22``
     relative, and no cancellation occurs (the leading non-zero term dominates), which
-    is exactly the regime where the closed form cancels. The series stops early once
+    is exactly the regime where the closed form cancels. Also, instead of 8-point
+    Gauss-Legendre (8 evaluations of the basis), where the closed form cancels
+    (``sqrt|q| tau < 0.5``) up to ``(sigma + sqrt|q|) tau <= TAYLOR_RADIUS_MAX = 1``:
+    26 terms leave ``1/26! ~ 2.5e-27``, and terms falling as ``1/k!`` lose at most
+    about one digit to cancellation. The series stops early once
     two consecutive terms are below ``1e-18`` of the largest. ``g`` is scratch space
     of at least ``_TAYLOR_TERMS`` floats.
     """
@@ -350,7 +356,8 @@ def _damping_integral_with_basis(tau, c, sigma, q, a0, a1, a2, P, Q, Pv, Qv, eC,
     transcendental evaluations. Short segments (``(sigma + sqrt|q|) tau <= 0.5``) use
     the Taylor series (:func:`_damping_integral_taylor`, ``scratch`` holds its terms).
     Otherwise, near critical damping (``sqrt|q| tau < 0.5``) and for
-    ``w2 = 0`` the expansion cancels badly, and Gauss-Legendre quadrature is used instead.
+    ``w2 = 0`` the expansion cancels badly: the Taylor series is used there up to
+    ``(sigma + sqrt|q|) tau <= TAYLOR_RADIUS_MAX``, Gauss-Legendre quadrature beyond.
     """
     if tau <= 0.0 or c == 0.0:
         return 0.0
@@ -359,6 +366,8 @@ def _damping_integral_with_basis(tau, c, sigma, q, a0, a1, a2, P, Q, Pv, Qv, eC,
     if (sigma + rq) * tau <= TAYLOR_RADIUS:
         return _damping_integral_taylor(tau, c, sigma, q, a1, a2, Pv, Qv, scratch)
     if w2 == 0.0 or a2 != 0.0 or rq * tau < 0.5 or sigma <= 0.0:
+        if (sigma + rq) * tau <= TAYLOR_RADIUS_MAX:
+            return _damping_integral_taylor(tau, c, sigma, q, a1, a2, Pv, Qv, scratch)
         return damping_integral_quadrature(tau, c, sigma, q, a0, a1, a2, P, Q, Pv, Qv)
     beta = a1
     # int_0^tau E: antiderivative e^{-st}(P' C + Q' S) with P' = -(Qv + s Pv)/w2, Q' = Pv + s P'
