@@ -167,11 +167,11 @@ _MT_COLUMNS = 11
 def _mode_table(p):
     """Constants of the six linear modes, ``table[zone + 1, 0 if stuck else 1]``.
 
-    Stiffness, spring offset, mass, its reciprocal, ``sigma``, ``q``, ``w2 = K/m``,
+    Stiffness, spring offset, mass and its reciprocal, ``sigma``, ``q``, ``w2 = K/m``,
     ``a = c/m``, the event search's chunk ``pi / sqrt(q)`` (0 when ``q <= 0``), ``1/w2``
-    and ``1/q`` (0 when zero)
-    depend only on the zone and on whether the capsule is stuck; they are computed
-    once per run instead of once per event (their divisions and square roots).
+    and ``1/q`` (0 when zero) depend only on the zone and on whether the capsule is
+    stuck (Eqs. (6)-(8)); they are computed once per run instead of once per event
+    (their divisions and square roots).
     """
     table = np.empty((3, 2, _MT_COLUMNS))
     for iz in range(3):
