@@ -33,13 +33,16 @@ import numpy as np
 
 from ._jit import jit
 from .closed_form import (
+    BP_ROWS,
     GL_NODES,
     GL_WEIGHTS,
     MAX_ROOTS,
     damped_basis,
-    first_crossing_given_breakpoints,
-    monotone_breakpoints,
+    first_crossing_and_basis,
+    monotone_breakpoints_with_basis,
     pure_derivative,
+    pure_phase,
+    pure_zeros_from_phase,
 )
 from .codes import (
     EV_BACKWARD_ENTER,
@@ -95,6 +98,11 @@ from .forces import (
 )
 
 _NO_EVENT = 0
+# what is known of the zeros of a switching function's derivative within a segment
+_PHASE_NONE = 0  # not an oscillatory pure part over a constant: the general search
+_PHASE_UNKNOWN = 1  # one: phase not yet computed
+_PHASE_KNOWN = 2  # phase in fn_phase
+_PHASE_FLAT = 3  # the derivative is zero
 _EDGE = -1
 _MAX_ZERO_LENGTH_EVENTS = 32
 
@@ -149,31 +157,76 @@ def initial_mode(p, F_e, x_r, v_r, v_c, P_f, g_s=0.0):
     return zone, slip
 
 
+#: Columns of the per-run table of mode constants (:func:`_mode_table`).
+(_MT_K, _MT_F_OFF, _MT_M, _MT_INV_M, _MT_SIGMA, _MT_Q, _MT_W2, _MT_A, _MT_CHUNK, _MT_INV_W2,
+ _MT_INV_Q) = range(11)
+_MT_COLUMNS = 11
+
+
 @jit
-def _mode_coefficients(p, F_e, zone, slip, P_f, x0, v0, g_s=0.0):
+def _mode_table(p):
+    """Constants of the six linear modes, ``table[zone + 1, 0 if stuck else 1]``.
+
+    Stiffness, spring offset, mass and its reciprocal, ``sigma``, ``q``, ``w2 = K/m``,
+    ``a = c/m``, the event search's chunk ``pi / sqrt(q)`` (0 when ``q <= 0``), ``1/w2``
+    and ``1/q`` (0 when zero) depend only on the zone and on whether the capsule is
+    stuck (Eqs. (6)-(8)); they are computed once per run instead of once per event
+    (their divisions and square roots).
+    """
+    table = np.empty((3, 2, _MT_COLUMNS))
+    for iz in range(3):
+        K, F_off = zone_stiffness_offset(iz - 1, p)
+        for s in range(2):
+            if s == 0:
+                m = p[I_MM]
+            else:
+                m = p[I_MM] * p[I_MC] / (p[I_MM] + p[I_MC])
+            a = p[I_C] / m
+            w2 = K / m
+            sigma = 0.5 * a
+            q = w2 - sigma * sigma
+            row = table[iz, s]
+            row[_MT_K] = K
+            row[_MT_F_OFF] = F_off
+            row[_MT_M] = m
+            row[_MT_INV_M] = 1.0 / m
+            row[_MT_SIGMA] = sigma
+            row[_MT_Q] = q
+            row[_MT_W2] = w2
+            row[_MT_A] = a
+            row[_MT_CHUNK] = math.pi / math.sqrt(q) if q > 0.0 else 0.0
+            row[_MT_INV_W2] = 1.0 / w2 if w2 > 0.0 else 0.0
+            row[_MT_INV_Q] = 1.0 / q if q != 0.0 else 0.0
+    return table
+
+
+@jit
+def _mode_coefficients(table, p, F_e, zone, slip, P_f, x0, v0, g_s=0.0):
     """Closed-form coefficients of ``X_r(t)`` in one mode.
 
     ``g_s = g sin(theta)`` is gravity along an inclined path (0 on the flat): it acts
     on ``X_r`` only while the capsule is stuck (``M_m X_r'' = F_i - M_m g_s``); while
-    sliding both masses feel the same acceleration and it cancels.
+    sliding both masses feel the same acceleration and it cancels. ``table`` holds
+    the mode constants (:func:`_mode_table`).
 
-    Returns ``(K, F0, m, sigma, q, a0, a1, a2, P, Q)`` with
+    Returns ``(K, F0, m, sigma, q, chunk, a0, a1, a2, P, Q)`` with
     ``X_r(t) = a0 + a1 t + a2 t^2 + e^{-sigma t}(P C + Q S)``.
     """
-    K, F_off = zone_stiffness_offset(zone, p)
-    F0 = F_e + F_off
+    s = 0 if slip == 0 else 1
+    iz = zone + 1
+    K = table[iz, s, _MT_K]
+    m = table[iz, s, _MT_M]
+    sigma = table[iz, s, _MT_SIGMA]
+    q = table[iz, s, _MT_Q]
+    w2 = table[iz, s, _MT_W2]
+    a = table[iz, s, _MT_A]
+    F0 = F_e + table[iz, s, _MT_F_OFF]
     if slip == 0:
-        m = p[I_MM]
-        b = (F0 - m * g_s) / m
+        b = (F0 - m * g_s) * table[iz, s, _MT_INV_M]
     else:
-        m = p[I_MM] * p[I_MC] / (p[I_MM] + p[I_MC])
-        b = F0 / m + slip * P_f / p[I_MC]
-    a = p[I_C] / m
-    w2 = K / m
-    sigma = 0.5 * a
-    q = w2 - sigma * sigma
+        b = F0 * table[iz, s, _MT_INV_M] + slip * P_f / p[I_MC]
     if w2 > 0.0:
-        xe = b / w2
+        xe = b * table[iz, s, _MT_INV_W2]
         a0, a1, a2 = xe, 0.0, 0.0
         P = x0 - xe
         Q = v0 + sigma * P
@@ -186,7 +239,7 @@ def _mode_coefficients(p, F_e, zone, slip, P_f, x0, v0, g_s=0.0):
         a0, a1, a2 = 0.0, 0.0, 0.5 * b
         P = x0
         Q = v0
-    return K, F0, m, sigma, q, a0, a1, a2, P, Q
+    return K, F0, m, sigma, q, table[iz, s, _MT_CHUNK], a0, a1, a2, P, Q
 
 
 @jit
@@ -219,7 +272,9 @@ def damping_integral_quadrature(tau, c, sigma, q, a0, a1, a2, P, Q, Pv, Qv) -> f
 
 
 TAYLOR_RADIUS = 0.5
-_TAYLOR_TERMS = 18
+#: Radius up to which the Taylor series replaces quadrature (where the closed form cancels).
+TAYLOR_RADIUS_MAX = 1.0
+_TAYLOR_TERMS = 26
 #: 1/k! and 1/(n+1) for the Taylor damping integral (constants: no division in the loops).
 _INV_FACTORIAL = np.array([1.0 / math.factorial(k) for k in range(_TAYLOR_TERMS)])
 _INV_NEXT = np.array([1.0 / (n + 1.0) for n in range(2 * _TAYLOR_TERMS)])
@@ -235,7 +290,11 @@ def _damping_integral_taylor(tau, c, sigma, q, a1, a2, Pv, Qv, g) -> float:
     ``(sigma + sqrt|q|) tau <= 0.5``, where every characteristic exponent times
     ``tau`` is at most 0.5: 18 terms leave a remainder below ``0.5^18/18! ~ 6e-22``
     relative, and no cancellation occurs (the leading non-zero term dominates), which
-    is exactly the regime where the closed form cancels. The series stops early once
+    is exactly the regime where the closed form cancels. Also, instead of 8-point
+    Gauss-Legendre (8 evaluations of the basis), where the closed form cancels
+    (``sqrt|q| tau < 0.5``) up to ``(sigma + sqrt|q|) tau <= TAYLOR_RADIUS_MAX = 1``:
+    26 terms leave ``1/26! ~ 2.5e-27``, and terms falling as ``1/k!`` lose at most
+    about one digit to cancellation. The series stops early once
     two consecutive terms are below ``1e-18`` of the largest. ``g`` is scratch space
     of at least ``_TAYLOR_TERMS`` floats.
     """
@@ -297,7 +356,8 @@ def _damping_integral_with_basis(tau, c, sigma, q, a0, a1, a2, P, Q, Pv, Qv, eC,
     transcendental evaluations. Short segments (``(sigma + sqrt|q|) tau <= 0.5``) use
     the Taylor series (:func:`_damping_integral_taylor`, ``scratch`` holds its terms).
     Otherwise, near critical damping (``sqrt|q| tau < 0.5``) and for
-    ``w2 = 0`` the expansion cancels badly, and Gauss-Legendre quadrature is used instead.
+    ``w2 = 0`` the expansion cancels badly: the Taylor series is used there up to
+    ``(sigma + sqrt|q|) tau <= TAYLOR_RADIUS_MAX``, Gauss-Legendre quadrature beyond.
     """
     if tau <= 0.0 or c == 0.0:
         return 0.0
@@ -306,6 +366,8 @@ def _damping_integral_with_basis(tau, c, sigma, q, a0, a1, a2, P, Q, Pv, Qv, eC,
     if (sigma + rq) * tau <= TAYLOR_RADIUS:
         return _damping_integral_taylor(tau, c, sigma, q, a1, a2, Pv, Qv, scratch)
     if w2 == 0.0 or a2 != 0.0 or rq * tau < 0.5 or sigma <= 0.0:
+        if (sigma + rq) * tau <= TAYLOR_RADIUS_MAX:
+            return _damping_integral_taylor(tau, c, sigma, q, a1, a2, Pv, Qv, scratch)
         return damping_integral_quadrature(tau, c, sigma, q, a0, a1, a2, P, Q, Pv, Qv)
     beta = a1
     # int_0^tau E: antiderivative e^{-st}(P' C + Q' S) with P' = -(Qv + s Pv)/w2, Q' = Pv + s P'
@@ -348,21 +410,6 @@ def _set_fn(fn, fn_tol, fn_kind, n, c0, c1, c2, cP, cQ, tol, kind) -> int:
     fn_tol[n] = tol
     fn_kind[n] = kind
     return n + 1
-
-
-@jit
-def _stays_valid_after(c0, c1, c2, cP, cQ, sigma, q, t, tol) -> bool:
-    """Whether ``phi(s) >= -tol`` for every ``s >= t``, from the decay envelope.
-
-    Applies to an oscillatory pure part over a constant (``c1 = c2 = 0``, ``q > 0``):
-    ``|e^{-sigma s}(P C + Q S)| <= e^{-sigma s} sqrt(P^2 + Q^2/q)``, non-increasing.
-    A mode resting near equilibrium (the shaft pressed on a constraint, the capsule
-    stuck) is thus not scanned oscillation by oscillation up to the next PWM edge.
-    """
-    if c1 != 0.0 or c2 != 0.0 or q <= 0.0 or sigma <= 0.0:
-        return False
-    envelope = math.sqrt(cP * cP + cQ * cQ / q) * math.exp(-sigma * t)
-    return c0 - envelope >= -tol
 
 
 @jit
@@ -520,13 +567,16 @@ def run_exact_track(
     e_last = 2 * n_total  # the edge at (N_0 + N_a) T
     log_cap = ev_time.shape[0]
     out = np.empty(MAX_ROOTS)
-    bp_C = np.empty(MAX_ROOTS)  # the basis at the breakpoints of the current chunk
-    bp_S = np.empty(MAX_ROOTS)
-    work = np.empty(MAX_ROOTS)
+    bp = np.empty((BP_ROWS, MAX_ROOTS))  # breakpoints of the current chunk, basis there
     fn = np.empty((6, 5))
+    modes = _mode_table(p)
     fn_tol = np.empty(6)
     fn_kind = np.empty(6, dtype=np.int64)
     fn_done = np.zeros(6, dtype=np.bool_)
+    fn_envelope = np.empty(6)  # decay envelope amplitude (-1: none)
+    fn_phase = np.empty((6, 3))  # phase of phi' (pure_phase)
+    fn_phase_state = np.empty(6, dtype=np.int64)
+    w_seg = inv_w_seg = 0.0
 
     xm0, xc, vm0, vc = state0[0], state0[1], state0[2], state0[3]
     x = xm0 - xc
@@ -559,8 +609,8 @@ def run_exact_track(
         h = t_edge - t
         if h < 0.0:
             h = 0.0
-        K, F0, m, sigma, q, a0, a1, a2, P, Q = _mode_coefficients(p, F_e, zone, slip, P_f, x, v,
-                                                                  g_s)
+        K, F0, m, sigma, q, chunk, a0, a1, a2, P, Q = _mode_coefficients(
+            modes, p, F_e, zone, slip, P_f, x, v, g_s)
         Pv, Qv = pure_derivative(P, Q, sigma, q)
         # velocity poly part: (a1, 2 a2, 0); V_r(t) = a1 + 2 a2 t + e^{-st}(Pv C + Qv S)
         p0 = M_m * v + M * vc  # total momentum
@@ -621,12 +671,26 @@ def run_exact_track(
                 nf = _set_fn(fn, fn_tol, fn_kind, nf, xc0 - b_lo, xc1, xc2, xcP, xcQ,
                              tol, EV_SEGMENT_BACKWARD)
         # ---- event search, chunked so that each chunk holds few oscillations
-        if q > 0.0:
-            chunk = math.pi / math.sqrt(q)
-        else:
+        if q <= 0.0:
             chunk = h + 1.0
+        s_mode = 0 if slip == 0 else 1
+        if q > 0.0:
+            w_seg = math.sqrt(q)
+            inv_w_seg = 1.0 / w_seg
         for j in range(nf):
             fn_done[j] = False
+            # a constant plus an oscillatory pure part: its decay envelope (no crossing
+            # once it has decayed) and the zeros of its derivative (its breakpoints),
+            # whose phase is computed at the first chunk and reused in the others
+            fn_phase_state[j] = _PHASE_UNKNOWN
+            fn_envelope[j] = -1.0
+            if q > 0.0 and fn[j, 1] == 0.0 and fn[j, 2] == 0.0:
+                if sigma > 0.0:
+                    fn_envelope[j] = math.sqrt(fn[j, 3] * fn[j, 3]
+                                               + fn[j, 4] * fn[j, 4] * modes[zone + 1, s_mode,
+                                                                             _MT_INV_Q])
+            else:
+                fn_phase_state[j] = _PHASE_NONE
         tau_event = h
         kind = _EDGE
         lo = 0.0
@@ -635,8 +699,14 @@ def run_exact_track(
         b_lo_C, b_lo_S = 1.0, 0.0
         t_b = -1.0  # time at which (b_C, b_S) was last evaluated
         b_C, b_S = 1.0, 0.0
+        n_lo = 0  # lo = n_lo * chunk
         while lo < h:
-            hi = min(h, lo + chunk)
+            # chunk ends at multiples of the half period pi / sqrt(q): there the basis is
+            # (+-e^{-sigma t}, 0), one exp and no cos/sin (evaluated at the exact multiple,
+            # which differs from the floating-point end in the last bits)
+            hi_full = (n_lo + 1) * chunk
+            hi = min(h, hi_full)
+            decay_lo = -1.0  # e^{-sigma lo}, when a decay envelope needs it
             best = -1.0
             best_kind = _NO_EVENT
             n_active = 0
@@ -645,31 +715,56 @@ def run_exact_track(
             for j in range(nf):
                 if fn_done[j]:
                     continue
-                if _stays_valid_after(fn[j, 0], fn[j, 1], fn[j, 2], fn[j, 3], fn[j, 4], sigma,
-                                      q, lo, fn_tol[j]):
-                    fn_done[j] = True  # decayed: provably no crossing before the edge
-                    continue
+                if fn_envelope[j] >= 0.0:
+                    if decay_lo < 0.0:
+                        decay_lo = math.exp(-sigma * lo)
+                    if fn[j, 0] - fn_envelope[j] * decay_lo >= -fn_tol[j]:
+                        fn_done[j] = True  # decayed: provably no crossing before the edge
+                        continue
                 n_active += 1
                 top = hi if best < 0.0 else best
                 if t_b != top:
-                    b_C, b_S = damped_basis(top, sigma, q)
+                    if q > 0.0 and top == hi_full:
+                        e_top = math.exp(-sigma * top)
+                        b_C = e_top if n_lo % 2 == 1 else -e_top
+                        b_S = 0.0
+                    else:
+                        b_C, b_S = damped_basis(top, sigma, q)
                     t_b = top
-                # breakpoints on the whole chunk, shared with a function whose
-                # non-constant part is the opposite of the one that computed them
+                # breakpoints on [lo, top] (with the basis there), shared with a function
+                # whose non-constant part is the opposite of the one that computed them
+                # (its own top is no later)
                 if not (bp_owner >= 0 and fn[j, 1] == -fn[bp_owner, 1]
                         and fn[j, 2] == -fn[bp_owner, 2] and fn[j, 3] == -fn[bp_owner, 3]
                         and fn[j, 4] == -fn[bp_owner, 4]):
-                    n_bp = monotone_breakpoints(fn[j, 0], fn[j, 1], fn[j, 2], fn[j, 3],
-                                                fn[j, 4], sigma, q, lo, hi, out, work)
-                    for i_bp in range(n_bp):
-                        bp_C[i_bp], bp_S[i_bp] = damped_basis(out[i_bp], sigma, q)
+                    if fn_phase_state[j] == _PHASE_NONE:
+                        n_bp = monotone_breakpoints_with_basis(
+                            fn[j, 0], fn[j, 1], fn[j, 2], fn[j, 3], fn[j, 4], sigma, q, lo, top,
+                            b_lo_C, b_lo_S, b_C, b_S, bp)
+                    else:
+                        # the zeros of phi' = pure(P', Q'), from its phase (closed form)
+                        if fn_phase_state[j] == _PHASE_UNKNOWN:
+                            P1, Q1 = pure_derivative(fn[j, 3], fn[j, 4], sigma, q)
+                            if P1 == 0.0 and Q1 == 0.0:
+                                fn_phase_state[j] = _PHASE_FLAT
+                            else:
+                                fn_phase[j, 0], fn_phase[j, 1], fn_phase[j, 2] = pure_phase(
+                                    P1, Q1, inv_w_seg)
+                                fn_phase_state[j] = _PHASE_KNOWN
+                        if fn_phase_state[j] == _PHASE_FLAT:
+                            n_bp = 0
+                        else:
+                            n_bp = pure_zeros_from_phase(fn_phase[j, 0], fn_phase[j, 1],
+                                                         fn_phase[j, 2], w_seg, inv_w_seg,
+                                                         sigma, lo, top, bp)
                     bp_owner = j
-                r = first_crossing_given_breakpoints(fn[j, 0], fn[j, 1], fn[j, 2], fn[j, 3],
-                                                     fn[j, 4], sigma, q, lo, top, fn_tol[j],
-                                                     b_lo_C, b_lo_S, b_C, b_S, out, bp_C,
-                                                     bp_S, n_bp)
+                r, r_C, r_S = first_crossing_and_basis(
+                    fn[j, 0], fn[j, 1], fn[j, 2], fn[j, 3], fn[j, 4], sigma, q, lo, top,
+                    fn_tol[j], b_lo_C, b_lo_S, b_C, b_S, bp, n_bp)
                 if r >= 0.0 and (best < 0.0 or r < best):
                     best, best_kind = r, fn_kind[j]
+                    # the basis at the crossing: the next functions' top, and the state
+                    b_C, b_S, t_b = r_C, r_S, r
             if best >= 0.0:
                 tau_event = best
                 kind = best_kind
@@ -677,6 +772,7 @@ def run_exact_track(
             if n_active == 0:
                 break
             lo = hi
+            n_lo += 1
             if t_b != lo:
                 b_C, b_S = damped_basis(lo, sigma, q)
                 t_b = lo
