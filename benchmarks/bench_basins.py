@@ -47,7 +47,7 @@ from vibrocapsule.analysis.signature import (
     AttractorCatalogue,
     MotionSignature,
     SignatureTable,
-    _canonical_cycle,
+    canonical_cycle,
 )
 from vibrocapsule.executor import run_tasks
 
@@ -149,7 +149,7 @@ def _legacy_signatures_many(params, excitation, states, *, transient, horizon, c
                 backward_impacts=int(r.impacts_backward[j]) / n_run,
                 stick_phases=int(r.stick_phases[j]) / n_run,
                 average_velocity=float(r.average_velocity[j]),
-                cycle=_canonical_cycle(pts),
+                cycle=canonical_cycle(pts),
                 stuck_fraction=float(r.stuck_fraction[j]),
                 periods_run=settled[i][2] + k * cycles,
             )
@@ -199,7 +199,7 @@ def after_on_processes(resolution, workers):
     """The new block function on the process pool, blocks of 256 (one thread each)."""
     xs, ys, flat = _grid(resolution)
     tasks = [flat[i:i + LEGACY_BLOCK] for i in range(0, flat.shape[0], LEGACY_BLOCK)]
-    func = functools.partial(basins._classify_block, params=PARAMS, excitation=FIG8,
+    func = functools.partial(basins.classify_block, params=PARAMS, excitation=FIG8,
                              options=OPTIONS, n_threads=1)
     blocks = run_tasks(func, tasks, n_workers=workers, chunk_size=1, progress=False)
     b = basins.assemble_basins(PARAMS, FIG8, "X_r", "V_r", xs, ys,

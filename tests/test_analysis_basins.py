@@ -247,13 +247,13 @@ def test_catalogue_index_many_equals_index_one_at_a_time():
 
 
 def test_block_dealt_to_threads_gives_the_signatures_of_one_thread():
-    from vibrocapsule.analysis.basins import _classify_block
+    from vibrocapsule.analysis.basins import classify_block
 
     states = plane_states("X_r", np.linspace(-2e-3, 3e-3, 4), "V_r", [-0.1, 0.0, 0.1])
     options = {"transient": 20, "horizon": 120, "chunk": 20}
-    one = _classify_block(states.reshape(-1, 4), params=CASE1, excitation=FIG8,
+    one = classify_block(states.reshape(-1, 4), params=CASE1, excitation=FIG8,
                           options=options, n_threads=1).signatures()
-    three = _classify_block(states.reshape(-1, 4), params=CASE1, excitation=FIG8,
+    three = classify_block(states.reshape(-1, 4), params=CASE1, excitation=FIG8,
                             options=options, n_threads=3).signatures()
     for got, want in zip(three, one, strict=True):
         _same_signature(got, want)

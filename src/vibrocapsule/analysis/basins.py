@@ -138,7 +138,7 @@ def _classify_one(state, *, params, excitation, options):
 BASIN_BLOCK = 1024
 
 
-def _classify_block(states, *, params, excitation, options, n_threads=None):
+def classify_block(states, *, params, excitation, options, n_threads=None):
     """Worker: the :class:`SignatureTable` of a block of initial states.
 
     The block is dealt into ``n_threads`` interleaved parts (default all cores), each
@@ -459,7 +459,7 @@ def basins_of_attraction(
     if n_workers is not None:
         check_count("n_workers", n_workers, 1)
     tasks = [flat[i:i + BASIN_BLOCK] for i in range(0, flat.shape[0], BASIN_BLOCK)]
-    func = functools.partial(_classify_block, params=params, excitation=excitation,
+    func = functools.partial(classify_block, params=params, excitation=excitation,
                              options=options, n_threads=1 if client is not None else n_workers)
     key = study_key(("basins", params.to_dict(), [excitation.P_d, excitation.f, excitation.D],
                      x, y, xs.tolist(), ys.tolist(), base.tolist(), options, BASIN_BLOCK))

@@ -282,7 +282,12 @@ class SignatureTable:
                 for i, (k, fwd, bwd, stick, v, stuck, run) in enumerate(columns)]
 
 
-def _canonical_cycle(points: np.ndarray) -> np.ndarray:
+def canonical_cycle(points: np.ndarray) -> np.ndarray:
+    """The ``k`` points of a cycle rotated to start at its lexicographically smallest point.
+
+    Two runs on the same period-``k`` cycle strobe it from different phases; the
+    rotation makes their cycles comparable point by point (the identity for ``k = 1``).
+    """
     k = points.shape[0]
     order = np.lexsort((points[:, 1], points[:, 0]))
     start = int(order[0])
@@ -396,7 +401,7 @@ def measure_signature(
         backward_impacts=r.impacts_backward / n,
         stick_phases=r.stick_phases / n,
         average_velocity=float(r.average_velocity),
-        cycle=_canonical_cycle(pts),
+        cycle=canonical_cycle(pts),
         stuck_fraction=float(r.stuck_fraction),
     )
 
@@ -660,7 +665,7 @@ def _measure_table(params, excitation, period, points, settled_after, cycles,
 
     The numbers are those of :func:`measure_signature`: integer counts divided by the
     periods run (exact integers in float64, so the same quotient), the cycle points
-    rotated by :func:`_canonical_cycle` (the identity for ``k = 1``).
+    rotated by :func:`canonical_cycle` (the identity for ``k = 1``).
     """
     from ..batch import simulate_many
 
@@ -685,5 +690,5 @@ def _measure_table(params, excitation, period, points, settled_after, cycles,
             out.cycle[rows, :1] = cycle_points
         else:
             for j, i in enumerate(rows.tolist()):
-                out.cycle[i, :k] = _canonical_cycle(cycle_points[j])
+                out.cycle[i, :k] = canonical_cycle(cycle_points[j])
     return out
