@@ -190,26 +190,49 @@ def stream_sweep(
         def task(start):
             p, e = _block_tables(params, excitation, g, shape, start,
                                  min(total, start + int(block)))
-            return (p, e, state0, opts, 1 if client is not None else n_workers)
+            return (p, e, state0, opts, n_workers)
 
         if client is None:
             for start in starts:
                 _write_block(variables, run_block(task(start)), shape, start)
         else:
-            _stream_dask(client, task, starts, variables, shape, max_in_flight)
+            # the study's definition goes to the workers once; each task is then two
+            # integers, and a worker builds its block's tables itself
+            spec = client.scatter((params, excitation, g, shape, state0, opts), broadcast=True,
+                                  hash=False)
+            _stream_dask(client, spec, starts, int(block), total, variables, shape,
+                         max_in_flight)
     return Path(out)
 
 
-def _stream_dask(client, task, starts, variables, shape, max_in_flight) -> None:
-    """Keep at most ``max_in_flight`` blocks pending; write each as it completes."""
+def _run_remote_block(spec, start: int, stop: int) -> np.ndarray:
+    """Dask task: grid points ``start .. stop - 1`` of the study ``spec``, on one thread."""
+    params, excitation, g, shape, state0, opts = spec
+    p, e = _block_tables(params, excitation, g, shape, start, stop)
+    return run_block((p, e, state0, opts, 1))
+
+
+def _stream_dask(client, spec, starts, block, total, variables, shape, max_in_flight) -> None:
+    """Keep at most ``max_in_flight`` blocks pending; write each as it completes.
+
+    A task carries only its range of grid points (the study's definition ``spec`` was
+    scattered once): distributed keeps a bounded log of the last messages sent to the
+    workers (``distributed.admin.low-level-log-length``, 1,000 batches by default), so
+    tasks carrying their parameter tables kept up to about 100 MB of them alive.
+    """
     from distributed import as_completed
 
     if max_in_flight is None:
         max_in_flight = 2 * max(1, sum(client.nthreads().values()))
     pending = iter(starts)
     futures = {}
+
+    def submit(start):
+        return client.submit(_run_remote_block, spec, start, min(total, start + block),
+                             pure=False)
+
     for start in pending:
-        futures[client.submit(run_block, task(start), pure=False)] = start
+        futures[submit(start)] = start
         if len(futures) >= max_in_flight:
             break
     queue = as_completed(list(futures))
@@ -219,6 +242,6 @@ def _stream_dask(client, task, starts, variables, shape, max_in_flight) -> None:
         fut.release()
         nxt = next(pending, None)
         if nxt is not None:
-            new = client.submit(run_block, task(nxt), pure=False)
+            new = submit(nxt)
             futures[new] = nxt
             queue.add(new)
