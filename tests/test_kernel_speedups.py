@@ -166,3 +166,36 @@ def test_zero_progression_from_the_phase_equals_pure_zeros(P, Q, sigma, q, lo, l
         assert buf[BP_C, i] == pytest.approx(C, rel=1e-9, abs=1e-12)
         assert buf[BP_S, i] == pytest.approx(S, rel=1e-9, abs=1e-12)
         assert abs(P * buf[BP_C, i] + Q * buf[BP_S, i]) <= 1e-12 * (abs(P) + abs(Q) / w)
+
+
+def test_subnormal_forcing_is_a_scaled_copy_of_normal_forcing():
+    """Found by hypothesis on a fresh clone: with a subnormal P_d the amplitudes of the pure
+    parts are subnormal, 1/R overflowed in the zero progression and the state became NaN.
+
+    Oracle: with mu = 0 and both gaps zero the model is positively homogeneous in P_d
+    (every force is linear, every surface at X_r = 0), so the motion at P_d = 2.2e-309 is
+    the motion at P_d = 1e-3 scaled: the same events at the same times.
+    """
+    from vibrocapsule import CapsuleParameters, PWMExcitation, simulate
+
+    p = CapsuleParameters(M_c=0.125, M_m=0.03125, mu=0.0, G_1=0.0, G_2=0.0, G_3=0.0, k_1=0.0,
+                          k_2=10.0, k_3=0.0, c=0.0, k_i=0.0625, R_s=1.0)
+    runs = [simulate(p, PWMExcitation(P_d=P_d, f=1.0, D=0.75), transient_periods=0,
+                     periods=4) for P_d in (2.225073858507203e-309, 1e-3)]
+    tiny, normal = runs
+    assert tiny.success and normal.success
+    assert list(tiny.events.kind) == list(normal.events.kind)
+    np.testing.assert_allclose(tiny.events.time, normal.events.time, rtol=1e-9, atol=1e-12)
+
+
+def test_pure_phase_at_tiny_and_huge_amplitudes():
+    """``sin(theta)`` and ``cos(theta)`` of the zero progression stay on the unit circle."""
+    from vibrocapsule.core.closed_form import pure_phase
+
+    w = 3.0
+    for scale in (1e-310, 1e-200, 1.0, 1e200, 1e300):
+        theta, s, c_over_w = pure_phase(0.6 * scale, -0.8 * scale * w, 1.0 / w)
+        c = c_over_w * w
+        assert np.isfinite([theta, s, c]).all()
+        assert abs(s * s + c * c - 1.0) < 1e-12, scale
+        assert abs(theta - np.arctan2(-0.8, 0.6)) < 1e-12

@@ -157,10 +157,12 @@ def pure_phase(P, Q, inv_w) -> tuple:
     u = Q * inv_w
     theta = math.atan2(u, P)
     R = math.sqrt(P * P + u * u)
-    if not (R > 0.0 and R < math.inf):  # under- or overflow of the squares
-        R = math.hypot(P, u)
-    inv_R = 1.0 / R
-    return theta, u * inv_R, P * inv_R * inv_w
+    if R > 1e-150 and R < 1e150:  # the squares neither under- nor overflow
+        inv_R = 1.0 / R
+        return theta, u * inv_R, P * inv_R * inv_w
+    # tiny or huge amplitudes (e.g. a subnormal forcing): 1 / R may overflow, so divide
+    R = math.hypot(P, u)
+    return theta, u / R, (P / R) * inv_w
 
 
 @jit

@@ -195,8 +195,13 @@ def _mode_table(p):
             row[_MT_W2] = w2
             row[_MT_A] = a
             row[_MT_CHUNK] = math.pi / math.sqrt(q) if q > 0.0 else 0.0
+            # reciprocals only where they are finite; the users divide otherwise
             row[_MT_INV_W2] = 1.0 / w2 if w2 > 0.0 else 0.0
             row[_MT_INV_Q] = 1.0 / q if q != 0.0 else 0.0
+            if not abs(row[_MT_INV_W2]) < math.inf:
+                row[_MT_INV_W2] = math.nan
+            if not abs(row[_MT_INV_Q]) < math.inf:
+                row[_MT_INV_Q] = math.nan
     return table
 
 
@@ -226,7 +231,8 @@ def _mode_coefficients(table, p, F_e, zone, slip, P_f, x0, v0, g_s=0.0):
     else:
         b = F0 * table[iz, s, _MT_INV_M] + slip * P_f / p[I_MC]
     if w2 > 0.0:
-        xe = b * table[iz, s, _MT_INV_W2]
+        inv_w2 = table[iz, s, _MT_INV_W2]
+        xe = b * inv_w2 if inv_w2 == inv_w2 else b / w2  # NaN: 1/w2 overflows
         a0, a1, a2 = xe, 0.0, 0.0
         P = x0 - xe
         Q = v0 + sigma * P
@@ -686,9 +692,10 @@ def run_exact_track(
             fn_envelope[j] = -1.0
             if q > 0.0 and fn[j, 1] == 0.0 and fn[j, 2] == 0.0:
                 if sigma > 0.0:
-                    fn_envelope[j] = math.sqrt(fn[j, 3] * fn[j, 3]
-                                               + fn[j, 4] * fn[j, 4] * modes[zone + 1, s_mode,
-                                                                             _MT_INV_Q])
+                    inv_q = modes[zone + 1, s_mode, _MT_INV_Q]
+                    q_part = (fn[j, 4] * fn[j, 4] * inv_q if inv_q == inv_q
+                              else fn[j, 4] * fn[j, 4] / q)  # NaN: 1/q overflows
+                    fn_envelope[j] = math.sqrt(fn[j, 3] * fn[j, 3] + q_part)
             else:
                 fn_phase_state[j] = _PHASE_NONE
         tau_event = h
