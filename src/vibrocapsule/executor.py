@@ -720,12 +720,35 @@ def _run_pool(workers, func, tasks, chunks, finish) -> None:
 
 
 def _run_dask(client, func, tasks, chunks, finish) -> None:
+    """Run the chunks as Dask tasks, at most twice the cluster's threads in flight.
+
+    As in :func:`_run_pool`, a bounded window keeps the coordinator's memory
+    independent of the study's size: a chunk's tasks are serialized only when a
+    slot frees, and each result is handed to ``finish`` (checkpointed) and released.
+    """
     from distributed import as_completed
 
-    futures = [client.submit(_run_chunk, func, idx, [tasks[i] for i in idx], pure=False)
-               for idx in chunks]
+    window = 2 * max(1, sum(client.nthreads().values()))
+    queue = iter(chunks)
+
+    def submit(idx):
+        return client.submit(_run_chunk, func, idx, [tasks[i] for i in idx], pure=False)
+
+    in_flight = set()
+    for idx in queue:
+        in_flight.add(submit(idx))
+        if len(in_flight) >= window:
+            break
+    running = as_completed(list(in_flight))
     try:
-        for fut in as_completed(futures):
+        for fut in running:
+            in_flight.discard(fut)
             finish(*fut.result())
+            fut.release()
+            nxt = next(queue, None)
+            if nxt is not None:
+                new = submit(nxt)
+                in_flight.add(new)
+                running.add(new)
     finally:
-        client.cancel([f for f in futures if not f.done()])
+        client.cancel([f for f in in_flight if not f.done()])
