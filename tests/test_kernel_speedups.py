@@ -37,25 +37,38 @@ def test_kernel_caches_are_keyed_by_all_core_sources(tmp_path):
 
 
 def test_given_breakpoints_equal_the_search_of_first_crossing():
-    """Breakpoints computed once on a longer interval give first_crossing's answer."""
-    from vibrocapsule.core.closed_form import first_crossing_given_breakpoints
+    """Breakpoints computed once on a longer interval give first_crossing's answer.
+
+    The solver's :func:`first_crossing_and_basis` also returns the basis at the
+    crossing, which must be ``damped_basis`` there.
+    """
+    from vibrocapsule.core.closed_form import (
+        BP_C,
+        BP_ROWS,
+        BP_S,
+        BP_T,
+        first_crossing_and_basis,
+    )
 
     sigma, q = 0.3, 9.0
     out, work = np.empty(MAX_ROOTS), np.empty(MAX_ROOTS)
-    bp, bp_C, bp_S = np.empty(MAX_ROOTS), np.empty(MAX_ROOTS), np.empty(MAX_ROOTS)
+    bp = np.empty((BP_ROWS, MAX_ROOTS))
     for c0, c1 in ((0.5, 0.0), (1.2, -0.1), (0.05, 0.0), (2.0, 0.0)):
         for sign in (1.0, -1.0):  # a function and its mirror share the breakpoints
             coeffs = (c0, sign * c1, 0.0, sign * 1.0, sign * -0.7)
-            n = monotone_breakpoints(*coeffs, sigma, q, 0.0, 3.0, bp, work)
+            n = monotone_breakpoints(*coeffs, sigma, q, 0.0, 3.0, bp[BP_T], work)
             for i in range(n):
-                bp_C[i], bp_S[i] = damped_basis(bp[i], sigma, q)
+                bp[BP_C, i], bp[BP_S, i] = damped_basis(bp[BP_T, i], sigma, q)
             for hi in (1.0, 2.2, 3.0):
                 cl, sl = damped_basis(0.0, sigma, q)
                 ch, sh = damped_basis(hi, sigma, q)
-                got = first_crossing_given_breakpoints(*coeffs, sigma, q, 0.0, hi, 1e-12, cl, sl,
-                                                       ch, sh, bp, bp_C, bp_S, n)
+                got, C, S = first_crossing_and_basis(*coeffs, sigma, q, 0.0, hi, 1e-12, cl, sl,
+                                                     ch, sh, bp, n)
                 want = first_crossing(*coeffs, sigma, q, 0.0, hi, 1e-12, out, work)
                 assert got == pytest.approx(want, rel=1e-14, abs=1e-15)
+                if got >= 0.0:
+                    assert (C, S) == pytest.approx(damped_basis(got, sigma, q), rel=1e-12,
+                                                   abs=1e-15)
 
 
 _coefficient = st.one_of(st.just(0.0), st.floats(1e-3, 10.0), st.floats(-10.0, -1e-3))

@@ -504,25 +504,6 @@ def first_crossing_with_basis(a0, a1, a2, P, Q, sigma, q, lo, hi, tol, out, work
                                     bp, nb)[0]
 
 
-@jit
-def first_crossing_given_breakpoints(a0, a1, a2, P, Q, sigma, q, lo, hi, tol, cl, sl, ch, sh,
-                                     bp, bp_C, bp_S, n_bp) -> float:
-    """:func:`first_crossing_with_basis` given the monotone breakpoints and their basis.
-
-    ``bp[:n_bp]`` are the sorted zeros of ``phi'`` in ``(lo, hi_0)`` for some
-    ``hi_0 >= hi`` (those ``>= hi`` are ignored) and ``bp_C, bp_S`` the basis there.
-    Two switching functions whose non-constant parts are opposite (the two
-    contact surfaces of the free zone, the two friction limits of a stuck
-    capsule) have the same breakpoints, so they are found and evaluated once.
-    (Arrays form of :func:`first_crossing_and_basis`.)
-    """
-    buf = np.empty((BP_ROWS, max(n_bp, 1)))
-    for i in range(n_bp):
-        buf[BP_T, i], buf[BP_C, i], buf[BP_S, i] = bp[i], bp_C[i], bp_S[i]
-    return first_crossing_and_basis(a0, a1, a2, P, Q, sigma, q, lo, hi, tol, cl, sl, ch, sh,
-                                    buf, n_bp)[0]
-
-
 @jit(inline="always")
 def first_crossing_and_basis(a0, a1, a2, P, Q, sigma, q, lo, hi, tol, cl, sl, ch, sh, bp,
                              n_bp) -> tuple:
