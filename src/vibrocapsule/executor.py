@@ -719,36 +719,43 @@ def _run_pool(workers, func, tasks, chunks, finish) -> None:
         pool.shutdown(wait=True, cancel_futures=True)
 
 
-def _run_dask(client, func, tasks, chunks, finish) -> None:
-    """Run the chunks as Dask tasks, at most twice the cluster's threads in flight.
+def dask_windowed(client, items, submit, on_result, max_in_flight=None) -> None:
+    """Run ``submit(item)`` for every item on Dask, a bounded number in flight.
 
-    As in :func:`_run_pool`, a bounded window keeps the coordinator's memory
-    independent of the study's size: a chunk's tasks are serialized only when a
-    slot frees, and each result is handed to ``finish`` (checkpointed) and released.
+    At most ``max_in_flight`` futures (default twice the cluster's threads) are
+    pending at once, so the coordinator never serializes or holds the whole study:
+    the next item is submitted only when a result has been handed to
+    ``on_result(item, result)`` and its future released. Pending futures are
+    cancelled if ``on_result`` (or a task) raises.
     """
     from distributed import as_completed
 
-    window = 2 * max(1, sum(client.nthreads().values()))
-    queue = iter(chunks)
-
-    def submit(idx):
-        return client.submit(_run_chunk, func, idx, [tasks[i] for i in idx], pure=False)
-
-    in_flight = set()
-    for idx in queue:
-        in_flight.add(submit(idx))
-        if len(in_flight) >= window:
+    if max_in_flight is None:
+        max_in_flight = 2 * max(1, sum(client.nthreads().values()))
+    queue = iter(items)
+    in_flight = {}
+    for item in queue:
+        in_flight[submit(item)] = item
+        if len(in_flight) >= max_in_flight:
             break
     running = as_completed(list(in_flight))
     try:
         for fut in running:
-            in_flight.discard(fut)
-            finish(*fut.result())
+            on_result(in_flight.pop(fut), fut.result())
             fut.release()
             nxt = next(queue, None)
             if nxt is not None:
                 new = submit(nxt)
-                in_flight.add(new)
+                in_flight[new] = nxt
                 running.add(new)
     finally:
         client.cancel([f for f in in_flight if not f.done()])
+
+
+def _run_dask(client, func, tasks, chunks, finish) -> None:
+    """Run the chunks as Dask tasks through :func:`dask_windowed` (as the pool, a
+    bounded window: a chunk's tasks are serialized only when a slot frees)."""
+    dask_windowed(
+        client, chunks,
+        lambda idx: client.submit(_run_chunk, func, idx, [tasks[i] for i in idx], pure=False),
+        lambda _idx, result: finish(*result))

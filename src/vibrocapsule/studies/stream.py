@@ -220,28 +220,11 @@ def _stream_dask(client, spec, starts, block, total, variables, shape, max_in_fl
     workers (``distributed.admin.low-level-log-length``, 1,000 batches by default), so
     tasks carrying their parameter tables kept up to about 100 MB of them alive.
     """
-    from distributed import as_completed
+    from ..executor import dask_windowed
 
-    if max_in_flight is None:
-        max_in_flight = 2 * max(1, sum(client.nthreads().values()))
-    pending = iter(starts)
-    futures = {}
-
-    def submit(start):
-        return client.submit(_run_remote_block, spec, start, min(total, start + block),
-                             pure=False)
-
-    for start in pending:
-        futures[submit(start)] = start
-        if len(futures) >= max_in_flight:
-            break
-    queue = as_completed(list(futures))
-    for fut in queue:
-        start = futures.pop(fut)
-        _write_block(variables, np.asarray(fut.result()), shape, start)
-        fut.release()
-        nxt = next(pending, None)
-        if nxt is not None:
-            new = submit(nxt)
-            futures[new] = nxt
-            queue.add(new)
+    dask_windowed(
+        client, starts,
+        lambda start: client.submit(_run_remote_block, spec, start, min(total, start + block),
+                                    pure=False),
+        lambda start, records: _write_block(variables, np.asarray(records), shape, start),
+        max_in_flight)
