@@ -97,8 +97,8 @@ class DesignEvaluator:
         -------
         list of (float, float, float)
         """
-        from ..batch import simulate_many, valid_runs
-        from ..uncertainty.propagation import OperatingPointModel
+        from ..batch import valid_runs
+        from ..uncertainty.propagation import OperatingPointModel, velocity_and_efficiency
 
         x = np.asarray(xs, dtype=float).reshape(-1, len(self.names))
         n = x.shape[0]
@@ -123,15 +123,9 @@ class DesignEvaluator:
         p_all = np.concatenate(rows_p)
         e_all = np.concatenate(rows_e)
         ok_all = np.concatenate(rows_ok)
-        v = np.full(p_all.shape[0], math.nan)
-        eff = np.full(p_all.shape[0], math.nan)
-        if ok_all.any():
-            r = simulate_many(p_all[ok_all], e_all[ok_all],
-                              transient_periods=self.transient_periods,
-                              periods=self.periods, strobe="none", n_threads=n_threads)
-            rows = np.flatnonzero(ok_all)[r.success]
-            v[rows] = r.average_velocity[r.success]
-            eff[rows] = r.efficiency[r.success]
+        v, eff = velocity_and_efficiency(p_all, e_all, ok_all,
+                                         transient_periods=self.transient_periods,
+                                         periods=self.periods, n_threads=n_threads).T
         out = []
         for i in range(n):
             robust = math.nan

@@ -162,19 +162,31 @@ class OperatingPointModel:
         -------
         ndarray, shape (n, 2)
         """
-        from ..batch import simulate_many
-
         p_table, e_table, valid = self.tables(points, frequencies)
-        out = np.full((p_table.shape[0], 2), np.nan)
-        if valid.any():
-            r = simulate_many(p_table[valid], e_table[valid],
-                              transient_periods=self.transient_periods,
-                              periods=self.periods, strobe="none", n_threads=n_threads)
-            ok = r.success
-            rows = np.flatnonzero(valid)[ok]
-            out[rows, 0] = r.average_velocity[ok]
-            out[rows, 1] = r.efficiency[ok]
-        return out
+        return velocity_and_efficiency(p_table, e_table, valid,
+                                       transient_periods=self.transient_periods,
+                                       periods=self.periods, n_threads=n_threads)
+
+
+def velocity_and_efficiency(p_table: np.ndarray, e_table: np.ndarray, valid: np.ndarray, *,
+                            transient_periods: int, periods: int,
+                            n_threads: int | None = None) -> np.ndarray:
+    """``(V_avg, efficiency)`` (Eqs. (1), (4)) of the ``valid`` rows of packed tables.
+
+    The valid rows run in one :func:`~vibrocapsule.batch.simulate_many` call; invalid
+    rows and failed runs give NaN. Returns an array of shape ``(n, 2)``.
+    """
+    from ..batch import simulate_many
+
+    out = np.full((p_table.shape[0], 2), np.nan)
+    if valid.any():
+        r = simulate_many(p_table[valid], e_table[valid], transient_periods=transient_periods,
+                          periods=periods, strobe="none", n_threads=n_threads)
+        ok = r.success
+        rows = np.flatnonzero(valid)[ok]
+        out[rows, 0] = r.average_velocity[ok]
+        out[rows, 1] = r.efficiency[ok]
+    return out
 
 
 @dataclass(frozen=True)
