@@ -94,6 +94,61 @@ def test_bad_input_names_field_run_and_range():
         simulate_many(get_preset("case1"), PWMExcitation(0.07, 10.0, 0.5), strobe="some")
 
 
+def _boundary_values(spec):
+    """Values at and around a field's ends, and non-finite ones."""
+    lo, hi = spec.lower, spec.upper
+    vals = [lo, np.nextafter(lo, np.inf), np.nextafter(lo, -np.inf), np.nan, np.inf, -np.inf]
+    if np.isfinite(hi):
+        vals += [hi, np.nextafter(hi, np.inf), np.nextafter(hi, -np.inf), 0.5 * (lo + hi)]
+    else:
+        vals += [abs(lo) + 1.0, 1e300]
+    return vals
+
+
+def test_table_checks_agree_with_each_field_check_at_the_boundaries():
+    """valid_runs and the table check: FieldSpec.check (the dataclasses' rule) is the oracle."""
+    from vibrocapsule.batch import pack_excitations, valid_runs
+    from vibrocapsule.parameters import EXCITATION_FIELDS, PHYSICAL_FIELDS
+
+    base_p = get_preset("standard").as_array()
+    base_e = np.array([0.07, 35.0, 0.375])
+    rows_p, rows_e, expected = [], [], []
+    for specs, base, is_p in ((PHYSICAL_FIELDS, base_p, True), (EXCITATION_FIELDS, base_e, False)):
+        for k, spec in enumerate(specs):
+            for v in _boundary_values(spec):
+                row = base.copy()
+                row[k] = v
+                try:
+                    spec.check(float(v))
+                    accepted = True
+                except ParameterError:
+                    accepted = False
+                rows_p.append(row if is_p else base_p)
+                rows_e.append(base_e if is_p else row)
+                expected.append(accepted)
+                table = np.array([base, row, row])
+                if accepted:
+                    (pack_parameters if is_p else pack_excitations)(table)
+                else:
+                    # the message names the field, the first failing run and its value
+                    with pytest.raises(ParameterError) as err:
+                        (pack_parameters if is_p else pack_excitations)(table)
+                    assert f"`{spec.name}`" in str(err.value)
+                    assert f" 1 must be finite and {spec.range_text()}; got {float(v)!r}" \
+                        in str(err.value)
+    got = valid_runs(np.array(rows_p), np.array(rows_e))
+    assert got.tolist() == expected
+    assert 0 < sum(expected) < len(expected)
+
+
+def test_first_failing_field_in_field_order_is_reported():
+    table = pack_parameters([get_preset("case1")] * 3)
+    table[2, 0] = -1.0  # M_c, run 2
+    table[0, 5] = np.nan  # a later field, run 0
+    with pytest.raises(ParameterError, match=r"`M_c` \(capsule mass\) of params 2 "):
+        pack_parameters(table)
+
+
 def test_window_only_runs_take_memory_independent_of_the_number_of_periods():
     """Index-only batches keep no stroboscopic buffer: peak memory flat in N_a (tracemalloc)."""
     import tracemalloc

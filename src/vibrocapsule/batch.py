@@ -27,7 +27,7 @@ Examples
 
 from __future__ import annotations
 
-import math
+import functools
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -114,26 +114,51 @@ class BatchResult:
 
 
 # --------------------------------------------------------------------------- inputs
-def _column_ok(v: np.ndarray, spec) -> np.ndarray:
-    """Vectorised :meth:`FieldSpec.check` of one column: which values it accepts."""
-    ok = np.isfinite(v)
-    ok &= (v >= spec.lower) if spec.lower_inclusive else (v > spec.lower)
-    if not math.isinf(spec.upper):
-        ok &= (v <= spec.upper) if spec.upper_inclusive else (v < spec.upper)
+_BOUNDS: dict[int, tuple] = {}
+
+
+def _bounds(specs) -> tuple:
+    """Each field's bounds as rows (cached per spec tuple), to check a table at once."""
+    cached = _BOUNDS.get(id(specs))
+    if cached is None or cached[0] is not specs:
+        cached = (specs,
+                  np.array([s.lower for s in specs], dtype=float),
+                  np.array([s.upper for s in specs], dtype=float),
+                  np.array([s.lower_inclusive for s in specs], dtype=bool),
+                  np.array([s.upper_inclusive for s in specs], dtype=bool))
+        _BOUNDS[id(specs)] = cached
+    return cached[1:]
+
+
+def _table_ok(table: np.ndarray, specs) -> np.ndarray:
+    """Vectorised :meth:`FieldSpec.check` of every entry of an ``(N, len(specs))`` table.
+
+    The values each field accepts: finite and inside its range, each end inclusive or
+    not as the field says (an infinite upper end admits every finite value).
+    """
+    lower, upper, lower_in, upper_in = _bounds(specs)
+    ok = np.isfinite(table)  # NaN compares False below, without a warning
+    ok &= np.where(lower_in, table >= lower, table > lower)
+    ok &= np.where(upper_in, table <= upper, table < upper)
     return ok
 
 
 def _check_columns(table: np.ndarray, specs, what: str) -> None:
-    """Vectorised :meth:`FieldSpec.check` of every column; the message names the run."""
-    for k, spec in enumerate(specs):
-        v = table[:, k]
-        ok = _column_ok(v, spec)
-        if not ok.all():
-            i = int(np.flatnonzero(~ok)[0])
-            raise ParameterError(
-                f"`{spec.name}` ({spec.description}) of {what} {i} must be finite and "
-                f"{spec.range_text()}; got {float(v[i])!r}"
-            )
+    """Vectorised :meth:`FieldSpec.check` of every column; the message names the run.
+
+    The first failing field (in field order) is reported, at the first run where it fails.
+    """
+    ok = _table_ok(table, specs)
+    if ok.all():
+        return
+    bad_columns = ~ok.all(axis=0)
+    k = int(np.flatnonzero(bad_columns)[0])
+    spec = specs[k]
+    i = int(np.flatnonzero(~ok[:, k])[0])
+    raise ParameterError(
+        f"`{spec.name}` ({spec.description}) of {what} {i} must be finite and "
+        f"{spec.range_text()}; got {float(table[i, k])!r}"
+    )
 
 
 def _as_table(values, cls, specs, what: str) -> np.ndarray:
@@ -196,8 +221,7 @@ def valid_runs(params: np.ndarray, excitation: np.ndarray) -> np.ndarray:
     e = np.asarray(excitation, dtype=float).reshape(-1, len(EXCITATION_FIELDS))
     ok = np.ones(max(p.shape[0], e.shape[0]), dtype=bool)
     for table, specs in ((p, PHYSICAL_FIELDS), (e, EXCITATION_FIELDS)):
-        for k, spec in enumerate(specs):
-            ok &= _column_ok(table[:, k], spec)
+        ok &= _table_ok(table, specs).all(axis=1)
     return ok
 
 
@@ -296,10 +320,26 @@ def simulate_many(
     start = np.empty((n, 4))
     status = np.empty(n, dtype=np.int64)
     rows = np.empty((n, keep, 4))
-    order = np.random.default_rng(0).permutation(n).astype(np.int64)
+    order = _visit_order(n)
     _call_with_threads(n_threads, run_exact_many, p, e, s0, n0, na, budgets, order, first,
                        rows, summary, final, start, status)
     return _assemble_many(p, e, s0, n0, na, status, summary, final, start, rows, first)
+
+
+@functools.lru_cache(maxsize=64)
+def _visit_order_cached(n: int) -> np.ndarray:
+    return np.random.default_rng(0).permutation(n).astype(np.int64)
+
+
+def _visit_order(n: int) -> np.ndarray:
+    """The shuffled order in which the parallel loop visits ``n`` runs (same for every call).
+
+    Orders of up to 4,096 runs are kept (an environment step or a study's block asks
+    for the same ``n`` again and again; drawing it costs more than a short run).
+    """
+    if n <= 4096:
+        return _visit_order_cached(n).copy()  # a copy: the kernel's argument stays writable
+    return np.random.default_rng(0).permutation(n).astype(np.int64)
 
 
 def _call_with_threads(n_threads, kernel, *args):
