@@ -199,7 +199,25 @@ def test_basin_map_equals_basins_of_attraction():
     assert np.array_equal(b.labels, ref.labels)
     assert np.array_equal(b.x, ref.x) and np.array_equal(b.y, ref.y)
     assert [a.fraction for a in b.attractors] == [a.fraction for a in ref.attractors]
-    assert done == list(range(10))
+    assert done == [0, 9]  # one block of 9 cells
+
+
+def test_basin_map_reports_progress_per_block_and_stops_when_cancelled():
+    from vibrocapsule.analysis.basins import basins_of_attraction
+
+    params = get_preset("case1")
+    done = []
+    b = jobs.basin_map(params, FIG8, resolution=9, horizon=100,
+                       progress=lambda d, t: done.append((d, t)))
+    ref = basins_of_attraction(params, FIG8, resolution=9, horizon=100, n_workers=1,
+                               progress=False)
+    assert np.array_equal(b.labels, ref.labels)
+    assert done == [(0, 81), (64, 81), (81, 81)]
+    seen = []
+    with pytest.raises(jobs.JobCancelled):
+        jobs.basin_map(params, FIG8, resolution=9, horizon=100,
+                       progress=lambda d, t: seen.append(d), cancelled=lambda: bool(seen[1:]))
+    assert seen == [0, 64]
 
 
 def test_bifurcation_clamps_to_the_valid_range_and_equals_the_library():

@@ -215,28 +215,34 @@ def grid_edges(x) -> np.ndarray:
 
 
 # --------------------------------------------------------------------------- basins
+#: Cells per block of :func:`basin_map`: progress is reported, and a cancellation seen,
+#: after every block (a 21 x 21 map is 7 blocks).
+EXPLORER_BASIN_BLOCK = 64
+
+
 def basin_map(params: CapsuleParameters, excitation: PWMExcitation, *,
               resolution: int = DEFAULT_BASIN_RESOLUTION, x_range=None, y_range=None,
               progress: Progress = _ignore, cancelled: Cancelled = _never, **settle_options):
     """Basins of attraction on the ``(X_r, V_r)`` plane, capsule at rest (Fig. 8).
 
     The same computation as
-    :func:`~vibrocapsule.analysis.basins.basins_of_attraction` with ``n_workers=1``
-    (one :func:`motion_signature` per cell, then :func:`assemble_basins`), with
-    ``progress(cells_done, cells)`` after every cell.
+    :func:`~vibrocapsule.analysis.basins.basins_of_attraction`: blocks of
+    :data:`EXPLORER_BASIN_BLOCK` cells, each settled on the compiled batch path
+    (:func:`~vibrocapsule.analysis.basins.classify_block`, on all cores), then
+    :func:`assemble_basins`, with ``progress(cells_done, cells)`` after every block.
 
     Returns
     -------
     BasinResult
     """
-    from ..analysis.basins import assemble_basins, default_range, plane_states
+    from ..analysis.basins import assemble_basins, classify_block, default_range, plane_states
     from ..analysis.periodicity import DEFAULT_MAX_PERIOD, DEFAULT_TOLERANCE
     from ..analysis.signature import (
         DEFAULT_CHUNK,
         DEFAULT_HORIZON,
         DEFAULT_TRANSIENT,
+        SignatureTable,
         check_settle_options,
-        motion_signature,
     )
 
     n = int(resolution)
@@ -251,14 +257,17 @@ def basin_map(params: CapsuleParameters, excitation: PWMExcitation, *,
     ys = np.linspace(*(y_range or default_range("V_r", params, excitation)), n)
     base = np.zeros(4)
     states = plane_states("X_r", xs, "V_r", ys, base).reshape(-1, 4)
-    signatures = []
+    tables = []
     progress(0, len(states))
-    for i, s in enumerate(states):
+    for start in range(0, len(states), EXPLORER_BASIN_BLOCK):
         if cancelled():
             raise JobCancelled("basin computation cancelled")
-        signatures.append(motion_signature(params, excitation, s, **options))
-        progress(i + 1, len(states))
-    return assemble_basins(params, excitation, "X_r", "V_r", xs, ys, signatures, base, options)
+        block = states[start:start + EXPLORER_BASIN_BLOCK]
+        tables.append(classify_block(block, params=params, excitation=excitation,
+                                     options=options))
+        progress(start + len(block), len(states))
+    return assemble_basins(params, excitation, "X_r", "V_r", xs, ys,
+                           SignatureTable.concatenate(tables), base, options)
 
 
 # --------------------------------------------------------------------------- bifurcation
