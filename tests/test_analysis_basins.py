@@ -121,6 +121,25 @@ def test_multistability_sweep_marks_the_grey_band():
     assert v[0] == pytest.approx(FIG8_FORWARD_VELOCITY, abs=1e-7) and v[1] == 0.0
 
 
+def test_multistability_batch_path_equals_one_motion_signature_per_state():
+    """Per point, the batch-settled signatures are those of motion_signature state by state."""
+    from vibrocapsule.analysis.multistability import _group, default_initial_states
+    from vibrocapsule.analysis.poincare import state_scales
+    from vibrocapsule.analysis.signature import DEFAULT_MATCH_TOLERANCE, motion_signature
+
+    r = multistability_sweep(CASE1, FIG8, {"f": [14.0, 16.0]}, horizon=150, n_workers=1)
+    for i, f in enumerate((14.0, 16.0)):
+        e = FIG8.replace(f=f)
+        sigs = [motion_signature(CASE1, e, s, horizon=150)
+                for s in default_initial_states(CASE1, e)]
+        want, want_unsettled = _group(sigs, state_scales(CASE1, e), DEFAULT_MATCH_TOLERANCE)
+        got = r.attractors[i]
+        assert [a.fraction for a in got] == [a.fraction for a in want]
+        assert [a.signature.to_dict() for a in got] == [a.signature.to_dict() for a in want]
+        assert r.unsettled[i] == want_unsettled
+    assert r.n_initial == len(default_initial_states(CASE1, FIG8))
+
+
 def test_cli_multistability(tmp_path, capsys):
     from vibrocapsule.cli import main
 

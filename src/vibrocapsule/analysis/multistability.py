@@ -9,8 +9,9 @@ settles every grid point of any sweep (the symbols of
 the attractors reached with :class:`~vibrocapsule.analysis.signature.AttractorCatalogue`
 and reports, per point, how many distinct attractors there are, their
 velocities, periods and impact counts and the fraction of the initial
-conditions reaching each. Every (point, initial condition) pair is a task of
-:func:`vibrocapsule.executor.run_tasks` (parallel, resumable).
+conditions reaching each. Every point is a task of
+:func:`vibrocapsule.executor.run_tasks` (parallel, resumable), its initial
+conditions settled together on the compiled batch path.
 
 Examples
 --------
@@ -43,7 +44,7 @@ from .signature import (
     DEFAULT_TRANSIENT,
     AttractorCatalogue,
     check_settle_options,
-    motion_signature,
+    motion_signatures_many,
 )
 
 #: Default initial-condition grid per axis (X_r, V_r, capsule at rest), plus rest itself.
@@ -69,11 +70,19 @@ def default_initial_states(params: CapsuleParameters, excitation: PWMExcitation,
 
 
 def _settle_task(task, *, params, excitation, names, options):
+    """Worker: the signatures reached from one point's initial conditions.
+
+    The states settle together on the compiled batch path
+    (:func:`~vibrocapsule.analysis.signature.motion_signatures_many`, one thread:
+    the executor spreads the points over the cores), identical to one
+    :func:`motion_signature` per state.
+    """
     from ..studies.grid import point_inputs
 
-    values, state = task
+    values, states = task
     p, e = point_inputs(params, excitation, names, values)
-    return motion_signature(p, e, np.asarray(state, dtype=float), **options)
+    return motion_signatures_many(p, e, np.asarray(states, dtype=float).reshape(-1, 4),
+                                  n_threads=1, **options)
 
 
 def _group(signatures, scales, match_tol):
@@ -270,13 +279,11 @@ def multistability_sweep(
     names = tuple(axes)
     points = list(itertools.product(*(axes[n].tolist() for n in names)))
     fixed = None if initial_states is None else np.asarray(initial_states, float).reshape(-1, 4)
-    tasks, owners = [], []
-    for i, values in enumerate(points):
+    tasks = []  # one per point: its values and its initial conditions
+    for values in points:
         p, e = point_inputs(params, excitation, names, values)
         ics = default_initial_states(p, e) if fixed is None else fixed
-        for s in ics:
-            tasks.append((tuple(values), tuple(map(float, s))))
-            owners.append(i)
+        tasks.append((tuple(values), tuple(tuple(map(float, s)) for s in ics)))
     check_settle_options(transient=transient, horizon=horizon, chunk=chunk, tol=tol,
                          max_period=max_period)
     options = {"transient": int(transient), "horizon": int(horizon), "chunk": int(chunk),
@@ -288,17 +295,17 @@ def multistability_sweep(
                   "options": options, "match_tol": float(match_tol)}
     func = functools.partial(_settle_task, params=params, excitation=excitation, names=names,
                              options=options)
-    sigs = run_tasks(func, tasks, n_workers=n_workers, client=client, checkpoint=checkpoint,
-                     progress=progress, key=study_key(("multistability", definition)),
-                     desc="multistability")
-    per_point: list[list] = [[] for _ in points]
-    for owner, s in zip(owners, sigs, strict=True):
-        per_point[owner].append(s)
+    # a task is a point (with all its initial conditions) since the batch path; the key
+    # says so, so that a checkpoint of the earlier per-state tasks is refused, not misread
+    per_point = run_tasks(func, tasks, n_workers=n_workers, client=client,
+                          checkpoint=checkpoint, progress=progress,
+                          key=study_key(("multistability", "per point", definition)),
+                          desc="multistability")
     found, unsettled = [], []
     for values, group in zip(points, per_point, strict=True):
         p, e = point_inputs(params, excitation, names, values)
         a, u = _group(group, state_scales(p, e), match_tol)
         found.append(a)
         unsettled.append(u)
-    n_ic = len(tasks) // max(len(points), 1)
+    n_ic = len(tasks[0][1]) if tasks else 0
     return MultistabilityResult(names, axes, found, np.asarray(unsettled), n_ic, definition)
