@@ -228,7 +228,8 @@ def basin_map(params: CapsuleParameters, excitation: PWMExcitation, *,
     The same computation as
     :func:`~vibrocapsule.analysis.basins.basins_of_attraction`: blocks of
     :data:`EXPLORER_BASIN_BLOCK` cells, each settled on the compiled batch path
-    (:func:`~vibrocapsule.analysis.basins.classify_block`, on all cores), then
+    (:func:`~vibrocapsule.analysis.basins.classify_block`, on one thread: the
+    explorer's jobs are serial, see docs/explore.md), then
     :func:`assemble_basins`, with ``progress(cells_done, cells)`` after every block.
 
     Returns
@@ -264,7 +265,7 @@ def basin_map(params: CapsuleParameters, excitation: PWMExcitation, *,
             raise JobCancelled("basin computation cancelled")
         block = states[start:start + EXPLORER_BASIN_BLOCK]
         tables.append(classify_block(block, params=params, excitation=excitation,
-                                     options=options))
+                                     options=options, n_threads=1))
         progress(start + len(block), len(states))
     return assemble_basins(params, excitation, "X_r", "V_r", xs, ys,
                            SignatureTable.concatenate(tables), base, options)
