@@ -115,63 +115,40 @@ def _loop_costs() -> dict:
 
     import numba
 
-    @numba.njit(error_model="numpy")
-    def basis(ts, sigma, w):
-        acc = 0.0
-        for t in ts:
-            e = math.exp(-sigma * t)
-            acc += e * math.cos(w * t) + e * math.sin(w * t)
-        return acc
+    def timed_loop(op):
+        op = numba.njit(error_model="numpy")(op)
 
-    @numba.njit(error_model="numpy")
-    def f_exp(ts):
-        acc = 0.0
-        for t in ts:
-            acc += math.exp(-t)
-        return acc
+        @numba.njit(error_model="numpy")
+        def loop(ts, sigma, w):
+            acc = 0.0
+            for t in ts:
+                acc += op(t, sigma, w)
+            return acc
 
-    @numba.njit(error_model="numpy")
-    def f_sincos(ts, w):
-        acc = 0.0
-        for t in ts:
-            acc += math.cos(w * t) + math.sin(w * t)
-        return acc
+        return loop
 
-    @numba.njit(error_model="numpy")
-    def f_atan2(ts):
-        acc = 0.0
-        for t in ts:
-            acc += math.atan2(t, 1.0 - t)
-        return acc
+    def op_basis(t, sigma, w):
+        e = math.exp(-sigma * t)
+        return e * math.cos(w * t) + e * math.sin(w * t)
 
-    @numba.njit(error_model="numpy")
-    def f_expm1(ts):
-        acc = 0.0
-        for t in ts:
-            acc += math.expm1(-t)
-        return acc
-
-    @numba.njit(error_model="numpy")
-    def f_sqrt(ts):
-        acc = 0.0
-        for t in ts:
-            acc += math.sqrt(t)
-        return acc
+    def op_sincos(t, sigma, w):
+        return math.cos(w * t) + math.sin(w * t)
 
     # angles w t in [0, pi]: the kernel evaluates the basis inside chunks of half an
     # oscillation, mostly the first (larger angles cost more: 27 ns at [0, 2 pi] here)
     w = 600.0
     ts = np.random.default_rng(0).uniform(0.0, np.pi / w, 1_000_000)
-    calls = {"basis": (basis, (ts, 30.0, w)), "exp": (f_exp, (ts,)),
-             "sincos": (f_sincos, (ts, w)), "atan2": (f_atan2, (ts,)),
-             "expm1": (f_expm1, (ts,)), "sqrt": (f_sqrt, (ts,))}
+    ops = {"basis": op_basis, "exp": lambda t, sigma, w: math.exp(-t), "sincos": op_sincos,
+           "atan2": lambda t, sigma, w: math.atan2(t, 1.0 - t),
+           "expm1": lambda t, sigma, w: math.expm1(-t), "sqrt": lambda t, sigma, w: math.sqrt(t)}
     out = {}
-    for name, (fn, args) in calls.items():
-        fn(*args)
+    for name, op in ops.items():
+        fn = timed_loop(op)
+        fn(ts, 30.0, w)
         best = np.inf
         for _ in range(5):
             t0 = time.perf_counter()
-            fn(*args)
+            fn(ts, 30.0, w)
             best = min(best, time.perf_counter() - t0)
         out[name] = best / ts.size * 1e9
     return out
