@@ -159,8 +159,8 @@ def initial_mode(p, F_e, x_r, v_r, v_c, P_f, g_s=0.0):
 
 #: Columns of the per-run table of mode constants (:func:`_mode_table`).
 (_MT_K, _MT_F_OFF, _MT_M, _MT_INV_M, _MT_SIGMA, _MT_Q, _MT_W2, _MT_A, _MT_CHUNK, _MT_INV_W2,
- _MT_INV_Q) = range(11)
-_MT_COLUMNS = 11
+ _MT_INV_Q, _MT_W, _MT_INV_W) = range(13)
+_MT_COLUMNS = 13
 
 
 @jit
@@ -169,7 +169,8 @@ def _mode_table(p):
 
     Stiffness, spring offset, mass and its reciprocal, ``sigma``, ``q``, ``w2 = K/m``,
     ``a = c/m``, the event search's chunk ``pi / sqrt(q)`` (0 when ``q <= 0``), ``1/w2``
-    and ``1/q`` (0 when zero) depend only on the zone and on whether the capsule is
+    and ``1/q`` (0 when zero), ``w = sqrt(q)`` and ``1/w`` (0 when ``q <= 0``) depend
+    only on the zone and on whether the capsule is
     stuck (Eqs. (6)-(8)); they are computed once per run instead of once per event
     (their divisions and square roots).
     """
@@ -195,6 +196,8 @@ def _mode_table(p):
             row[_MT_W2] = w2
             row[_MT_A] = a
             row[_MT_CHUNK] = math.pi / math.sqrt(q) if q > 0.0 else 0.0
+            row[_MT_W] = math.sqrt(q) if q > 0.0 else 0.0
+            row[_MT_INV_W] = 1.0 / row[_MT_W] if q > 0.0 else 0.0
             # reciprocals only where they are finite; the users divide otherwise
             row[_MT_INV_W2] = 1.0 / w2 if w2 > 0.0 else 0.0
             row[_MT_INV_Q] = 1.0 / q if q != 0.0 else 0.0
@@ -205,14 +208,18 @@ def _mode_table(p):
     return table
 
 
-@jit
-def _mode_coefficients(table, p, F_e, zone, slip, P_f, x0, v0, g_s=0.0):
+@jit(inline="always")
+def _mode_coefficients(table, F_e, zone, slip, P_f_per_Mc, x0, v0, g_s=0.0):
     """Closed-form coefficients of ``X_r(t)`` in one mode.
 
     ``g_s = g sin(theta)`` is gravity along an inclined path (0 on the flat): it acts
     on ``X_r`` only while the capsule is stuck (``M_m X_r'' = F_i - M_m g_s``); while
     sliding both masses feel the same acceleration and it cancels. ``table`` holds
-    the mode constants (:func:`_mode_table`).
+    the mode constants (:func:`_mode_table`); ``P_f_per_Mc = P_f / M_c`` is the
+    friction limit's deceleration of the capsule (computed once per track segment:
+    ``(+-P_f) / M_c`` and ``+-(P_f / M_c)`` are the same number). Inlined into the
+    event loop (numba ``inline="always"``: the eleven returned values stay in
+    registers; about 4 % of the kernel's time per event).
 
     Returns ``(K, F0, m, sigma, q, chunk, a0, a1, a2, P, Q)`` with
     ``X_r(t) = a0 + a1 t + a2 t^2 + e^{-sigma t}(P C + Q S)``.
@@ -229,7 +236,7 @@ def _mode_coefficients(table, p, F_e, zone, slip, P_f, x0, v0, g_s=0.0):
     if slip == 0:
         b = (F0 - m * g_s) * table[iz, s, _MT_INV_M]
     else:
-        b = F0 * table[iz, s, _MT_INV_M] + slip * P_f / p[I_MC]
+        b = F0 * table[iz, s, _MT_INV_M] + slip * P_f_per_Mc
     if w2 > 0.0:
         inv_w2 = table[iz, s, _MT_INV_W2]
         xe = b * inv_w2 if inv_w2 == inv_w2 else b / w2  # NaN: 1/w2 overflows
@@ -568,6 +575,7 @@ def run_exact_track(
     n_seg = seg_end.shape[0]
     seg = seg0
     P_f = seg_P_f[seg]
+    P_f_per_Mc = P_f / M_c  # (+-P_f) / M_c = +-(P_f / M_c) exactly
     g_s = seg_g[seg]
     n_total = n_transient + n_window
     e_last = 2 * n_total  # the edge at (N_0 + N_a) T
@@ -616,7 +624,7 @@ def run_exact_track(
         if h < 0.0:
             h = 0.0
         K, F0, m, sigma, q, chunk, a0, a1, a2, P, Q = _mode_coefficients(
-            modes, p, F_e, zone, slip, P_f, x, v, g_s)
+            modes, F_e, zone, slip, P_f_per_Mc, x, v, g_s)
         Pv, Qv = pure_derivative(P, Q, sigma, q)
         # velocity poly part: (a1, 2 a2, 0); V_r(t) = a1 + 2 a2 t + e^{-st}(Pv C + Qv S)
         p0 = M_m * v + M * vc  # total momentum
@@ -657,20 +665,22 @@ def run_exact_track(
             nf = _set_fn(fn, fn_tol, fn_kind, nf, s * (p0 - M_m * a1) / M,
                          (-s * drift - s * M_m * 2.0 * a2) / M, 0.0, -s * M_m * Pv / M,
                          -s * M_m * Qv / M, tol, EV_STICK)
-        if slip != 0:
+        has_forward = (slip > 0 or frictionless) and seg_end[seg] < np.inf
+        has_backward = (slip < 0 or frictionless) and seg > 0
+        if slip != 0 and (has_forward or has_backward):
             # segment boundaries: X_c(t) = xc + (p0 t - drift t^2 / 2 - M_m (X_r(t) - x)) / M
             xc0 = xc - M_m * (a0 - x) / M
             xc1 = (p0 - M_m * a1) / M
             xc2 = (-0.5 * drift - M_m * a2) / M
             xcP = -M_m * P / M
             xcQ = -M_m * Q / M
-            if (slip > 0 or frictionless) and seg_end[seg] < np.inf:
+            if has_forward:
                 b_hi = seg_end[seg]
                 tol = 1e-12 * (abs(b_hi) + abs(xc0) + abs(xc1) * h + abs(xc2) * h * h
                                + abs(xcP) + abs(xcQ) * h)
                 nf = _set_fn(fn, fn_tol, fn_kind, nf, b_hi - xc0, -xc1, -xc2, -xcP, -xcQ,
                              tol, EV_SEGMENT_FORWARD)
-            if (slip < 0 or frictionless) and seg > 0:
+            if has_backward:
                 b_lo = seg_end[seg - 1]
                 tol = 1e-12 * (abs(b_lo) + abs(xc0) + abs(xc1) * h + abs(xc2) * h * h
                                + abs(xcP) + abs(xcQ) * h)
@@ -681,8 +691,8 @@ def run_exact_track(
             chunk = h + 1.0
         s_mode = 0 if slip == 0 else 1
         if q > 0.0:
-            w_seg = math.sqrt(q)
-            inv_w_seg = 1.0 / w_seg
+            w_seg = modes[zone + 1, s_mode, _MT_W]
+            inv_w_seg = modes[zone + 1, s_mode, _MT_INV_W]
         for j in range(nf):
             fn_done[j] = False
             # a constant plus an oscillatory pure part: its decay envelope (no crossing
@@ -922,6 +932,7 @@ def run_exact_track(
                     xc = seg_end[seg]
                 if seg < n_seg:
                     P_f = seg_P_f[seg]
+                    P_f_per_Mc = P_f / M_c
                     g_s = seg_g[seg]
                     frictionless = P_f == 0.0
                     if frictionless or vc > 0.0:
