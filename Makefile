@@ -32,6 +32,7 @@ bench: $(PY)
 	$(PY) benchmarks/bench_orbits.py
 	$(PY) benchmarks/bench_gut.py
 	$(PY) benchmarks/bench_throughput.py
+	$(PY) benchmarks/bench_floor.py
 	$(PY) benchmarks/bench_control.py
 
 clean:
