@@ -123,20 +123,31 @@ def test_multistability_sweep_marks_the_grey_band():
 
 def test_multistability_batch_path_equals_one_motion_signature_per_state():
     """Per point, the batch-settled signatures are those of motion_signature state by state."""
-    from vibrocapsule.analysis.multistability import _group, default_initial_states
+    from vibrocapsule.analysis.multistability import default_initial_states
     from vibrocapsule.analysis.poincare import state_scales
-    from vibrocapsule.analysis.signature import DEFAULT_MATCH_TOLERANCE, motion_signature
+    from vibrocapsule.analysis.signature import (
+        DEFAULT_MATCH_TOLERANCE,
+        AttractorCatalogue,
+        motion_signature,
+    )
 
     r = multistability_sweep(CASE1, FIG8, {"f": [14.0, 16.0]}, horizon=150, n_workers=1)
     for i, f in enumerate((14.0, 16.0)):
         e = FIG8.replace(f=f)
         sigs = [motion_signature(CASE1, e, s, horizon=150)
                 for s in default_initial_states(CASE1, e)]
-        want, want_unsettled = _group(sigs, state_scales(CASE1, e), DEFAULT_MATCH_TOLERANCE)
+        # the attractors of these signatures, in label order, and the share reaching each
+        cat = AttractorCatalogue(state_scales(CASE1, e), tol=DEFAULT_MATCH_TOLERANCE)
+        raw = [cat.index(s) for s in sigs]
+        label = cat.relabel()
+        shares = [sum(1 for k in raw if k >= 0 and label[k] == j) / len(sigs)
+                  for j in range(len(cat))]
         got = r.attractors[i]
-        assert [a.fraction for a in got] == [a.fraction for a in want]
-        assert [a.signature.to_dict() for a in got] == [a.signature.to_dict() for a in want]
-        assert r.unsettled[i] == want_unsettled
+        assert [a.fraction for a in got] == shares
+        assert [a.signature.to_dict() for a in got] == [
+            s.to_dict() for s in cat.sorted_signatures()]
+        assert r.unsettled[i] == sum(1 for k in raw if k < 0) / len(sigs)
+        assert len(got) == (2 if f == 16.0 else 1)  # the grey band of Fig. 6(a) at 16 Hz
     assert r.n_initial == len(default_initial_states(CASE1, FIG8))
 
 
