@@ -141,6 +141,15 @@ def test_table_checks_agree_with_each_field_check_at_the_boundaries():
     assert 0 < sum(expected) < len(expected)
 
 
+@pytest.mark.parametrize("bad", [[["a"] * 13], "abc", 5, None, [[1.0] * 13, [2.0] * 12],
+                                 np.zeros((2, 13, 1)), [[1.0] * 12], []])
+def test_tables_that_are_not_numbers_are_refused_with_a_parameter_error(bad):
+    with pytest.raises(ParameterError, match="`params`"):
+        simulate_many(bad, PWMExcitation(0.07, 10.0, 0.5), transient_periods=0, periods=1)
+    with pytest.raises(ParameterError, match="`excitation`"):
+        simulate_many(get_preset("case1"), bad, transient_periods=0, periods=1)
+
+
 def test_first_failing_field_in_field_order_is_reported():
     table = pack_parameters([get_preset("case1")] * 3)
     table[2, 0] = -1.0  # M_c, run 2

@@ -162,22 +162,33 @@ def _check_columns(table: np.ndarray, specs, what: str) -> None:
 
 
 def _as_table(values, cls, specs, what: str) -> np.ndarray:
+    """``values`` (one ``cls``, a sequence of them, or a numeric table) as a checked table."""
+    columns = f"{len(specs)} columns ({', '.join(s.name for s in specs)})"
     if isinstance(values, cls):
         return np.array([[getattr(values, s.name) for s in specs]], dtype=float)
     if isinstance(values, np.ndarray) or (
         isinstance(values, Sequence) and values and not isinstance(values[0], cls)
     ):
-        table = np.asarray(values, dtype=float)
+        try:
+            table = np.asarray(values, dtype=float)
+        except (TypeError, ValueError) as err:  # text, ragged rows, objects
+            raise ParameterError(
+                f"`{what}` must be a table of numbers with {columns} in SI units, or "
+                f"{cls.__name__} objects; got {type(values).__name__} ({err})"
+            ) from None
         if table.ndim == 1:
             table = table.reshape(1, -1)
         if table.ndim != 2 or table.shape[1] != len(specs):
-            raise ParameterError(
-                f"`{what}` must have {len(specs)} columns "
-                f"({', '.join(s.name for s in specs)}); got shape {np.shape(values)}"
-            )
+            raise ParameterError(f"`{what}` must have {columns}; got shape {np.shape(values)}")
         _check_columns(table, specs, what)
         return np.ascontiguousarray(table)
-    items = list(values)
+    try:
+        items = list(values)
+    except TypeError:
+        raise ParameterError(
+            f"`{what}` must be a {cls.__name__}, a sequence of them or a table with {columns}; "
+            f"got {type(values).__name__}"
+        ) from None
     if not items:
         raise ParameterError(f"`{what}` is empty")
     for i, item in enumerate(items):
