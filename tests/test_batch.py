@@ -150,6 +150,39 @@ def test_tables_that_are_not_numbers_are_refused_with_a_parameter_error(bad):
         simulate_many(get_preset("case1"), bad, transient_periods=0, periods=1)
 
 
+@pytest.mark.parametrize("bad", ["abc", [[0.0, 0.0, 0.0]], [[0.0] * 4, [1.0, 2.0]],
+                                 [[np.nan, 0.0, 0.0, 0.0]], np.zeros((2, 2, 4)), {"X_m": 0.0}])
+def test_initial_states_that_are_not_finite_rows_of_four_are_refused(bad):
+    from vibrocapsule.analysis.signature import motion_signatures_many
+    from vibrocapsule.batch import pack_states
+
+    with pytest.raises(ParameterError, match="`initial_states` must be finite"):
+        pack_states(bad)
+    with pytest.raises(ParameterError, match="`initial_states` must be finite"):
+        simulate_many(get_preset("case1"), PWMExcitation(0.07, 10.0, 0.5), bad, periods=1)
+    with pytest.raises(ParameterError, match="`initial_states` must be finite"):
+        motion_signatures_many(get_preset("case1"), PWMExcitation(0.07, 10.0, 0.5), bad,
+                               horizon=20)
+
+
+def test_pack_states_broadcasts_one_state_and_refuses_other_counts():
+    from vibrocapsule.batch import pack_states
+
+    assert pack_states(None, 3).tolist() == [[0.0] * 4] * 3
+    assert pack_states([1.0, 2.0, 3.0, 4.0], 2).tolist() == [[1.0, 2.0, 3.0, 4.0]] * 2
+    assert pack_states(np.ones((2, 4))).shape == (2, 4)
+    with pytest.raises(ParameterError, match="has 2 rows; expected 1 or 3"):
+        pack_states(np.ones((2, 4)), 3)
+
+
+@pytest.mark.parametrize("bad", ["a", [[1.0, 2.0]], [[1.0] * 13, [1.0]], None])
+def test_valid_runs_refuses_tables_that_are_not_numbers(bad):
+    from vibrocapsule.batch import valid_runs
+
+    with pytest.raises(ParameterError, match="`params` must be a table of numbers"):
+        valid_runs(bad, [0.07, 10.0, 0.5])
+
+
 def test_first_failing_field_in_field_order_is_reported():
     table = pack_parameters([get_preset("case1")] * 3)
     table[2, 0] = -1.0  # M_c, run 2

@@ -45,7 +45,7 @@ from .simulation import (
 )
 
 __all__ = ["BatchResult", "event_budgets", "pack_excitations", "pack_parameters",
-           "simulate_many", "valid_runs"]
+           "pack_states", "simulate_many", "valid_runs"]
 
 #: Stroboscopic rows kept by default: the window's ``N_a + 1`` samples.
 STROBE_MODES = ("window", "all", "none")
@@ -214,6 +214,20 @@ def pack_excitations(excitation) -> np.ndarray:
     return _as_table(excitation, PWMExcitation, EXCITATION_FIELDS, "excitation")
 
 
+def _numeric_table(values, n_columns: int, what: str) -> np.ndarray:
+    """``values`` as a float table of ``n_columns`` columns, or a ParameterError."""
+    try:
+        table = np.asarray(values, dtype=float)
+    except (TypeError, ValueError):
+        table = None
+    if table is None or table.size % n_columns or table.ndim > 2 or (
+            table.ndim == 2 and table.shape[1] != n_columns):
+        got = type(values).__name__ if table is None else f"shape {table.shape}"
+        raise ParameterError(f"`{what}` must be a table of numbers with {n_columns} columns; "
+                             f"got {got}")
+    return table.reshape(-1, n_columns)
+
+
 def valid_runs(params: np.ndarray, excitation: np.ndarray) -> np.ndarray:
     """Which rows of ``(N, 13)`` parameter and ``(N, 3)`` excitation tables are valid.
 
@@ -228,8 +242,8 @@ def valid_runs(params: np.ndarray, excitation: np.ndarray) -> np.ndarray:
     -------
     ndarray of bool, shape (N,)
     """
-    p = np.asarray(params, dtype=float).reshape(-1, len(PHYSICAL_FIELDS))
-    e = np.asarray(excitation, dtype=float).reshape(-1, len(EXCITATION_FIELDS))
+    p = _numeric_table(params, len(PHYSICAL_FIELDS), "params")
+    e = _numeric_table(excitation, len(EXCITATION_FIELDS), "excitation")
     ok = np.ones(max(p.shape[0], e.shape[0]), dtype=bool)
     for table, specs in ((p, PHYSICAL_FIELDS), (e, EXCITATION_FIELDS)):
         ok &= _table_ok(table, specs).all(axis=1)
@@ -244,18 +258,29 @@ def _broadcast(table: np.ndarray, n: int, what: str) -> np.ndarray:
     raise ParameterError(f"`{what}` has {table.shape[0]} rows; expected 1 or {n}")
 
 
-def _pack_states(initial_states, n: int) -> np.ndarray:
+def pack_states(initial_states, n: int | None = None) -> np.ndarray:
+    """Initial states as a validated ``(N, 4)`` array of ``(X_m, X_c, V_m, V_c)`` [SI].
+
+    ``initial_states`` is one state (4 numbers) or ``N`` of them; ``None`` is rest.
+    With ``n``, a single state (or ``None``) is broadcast to ``n`` rows and any other
+    number of rows than 1 or ``n`` is refused. Raises :class:`ParameterError` for
+    anything but finite numbers in rows of four.
+    """
     if initial_states is None:
-        return np.zeros((n, 4))
-    s = np.asarray(initial_states, dtype=float)
+        return np.zeros((1 if n is None else n, 4))
+    what = ("`initial_states` must be finite (X_m, X_c, V_m, V_c) rows [m, m, m/s, m/s], "
+            "shape (4,) or (N, 4)")
+    try:
+        s = np.asarray(initial_states, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{what}; got {type(initial_states).__name__} "
+                             f"{str(initial_states)[:40]!r}") from None
     if s.ndim == 1:
         s = s.reshape(1, -1)
     if s.ndim != 2 or s.shape[1] != 4 or not np.all(np.isfinite(s)):
-        raise ParameterError(
-            "`initial_states` must be finite (X_m, X_c, V_m, V_c) rows [m, m, m/s, m/s], "
-            f"shape (4,) or (N, 4); got shape {np.shape(initial_states)}"
-        )
-    return np.ascontiguousarray(_broadcast(s, n, "initial_states"))
+        raise ParameterError(f"{what}; got shape {np.shape(initial_states)}"
+                             + ("" if s.ndim != 2 or s.shape[1] != 4 else ", not all finite"))
+    return np.ascontiguousarray(s if n is None else _broadcast(s, n, "initial_states"))
 
 
 # --------------------------------------------------------------------------- run
@@ -304,11 +329,11 @@ def simulate_many(
     na = check_count("periods", periods, 1)
     p = pack_parameters(params)
     e = pack_excitations(excitation)
-    n = max(p.shape[0], e.shape[0],
-            1 if initial_states is None else np.atleast_2d(np.asarray(initial_states)).shape[0])
+    s0 = pack_states(initial_states)
+    n = max(p.shape[0], e.shape[0], s0.shape[0])
     p = _broadcast(p, n, "params")
     e = _broadcast(e, n, "excitation")
-    s0 = _pack_states(initial_states, n)
+    s0 = _broadcast(s0, n, "initial_states")
     n_total = n0 + na
     if strobe == "window":
         first, keep = n0, na + 1

@@ -592,7 +592,7 @@ def motion_signature_table(
 
     Parameters are those of :func:`motion_signatures_many`.
     """
-    from ..batch import simulate_many
+    from ..batch import pack_states, simulate_many
     from ..core.periodicity import confirmed_periods
 
     cycles = int(settle_options.pop("cycles", DEFAULT_CYCLES))
@@ -603,7 +603,7 @@ def motion_signature_table(
     max_period = settle_options.get("max_period", DEFAULT_MAX_PERIOD)
     check_settle_options(transient=transient, horizon=horizon, chunk=chunk, tol=tol,
                          max_period=max_period)
-    states = np.asarray(initial_states, dtype=float).reshape(-1, 4)
+    states = pack_states(initial_states)
     # settle() keeps the last `keep` samples before appending a round; the period test
     # reads at most lag + 3 max_period of them, so a buffer of `keep` samples per state
     # with the true history length gives the same test
