@@ -99,3 +99,29 @@ def test_one_k1_step_costs_well_under_a_millisecond():
         best = min(best, (time.perf_counter() - t0) / 200)
     print(f"env step (k = 1, Case 1 at 9 Hz): {best * 1e6:.0f} us")
     assert best < 1e-3
+
+
+@pytest.mark.parametrize("bad", [[np.nan, 10.0, 0.5], [0.05, np.nan, 0.5], [0.05, 10.0, np.nan]])
+def test_a_nan_action_is_refused_with_a_parameter_error(bad):
+    """A NaN command has no meaning (values out of range are clipped; NaN cannot be).
+
+    It used to reach the kernel and make its event search loop for ever.
+    """
+    from vibrocapsule.control.contract import Action
+    from vibrocapsule.control.vector_env import CapsuleVectorEnv
+    from vibrocapsule.errors import ParameterError
+
+    env = CapsuleEnv(get_preset("standard"))
+    env.reset(seed=0)
+    with pytest.raises(ParameterError, match="must be a number"):
+        env.step(np.array(bad, dtype=np.float32))
+    vec = CapsuleVectorEnv(2, get_preset("standard"))
+    vec.reset(seed=0)
+    with pytest.raises(ParameterError, match="must be a number"):
+        vec.step(np.array([[0.05, 10.0, 0.5], bad], dtype=np.float32))
+    with pytest.raises(ParameterError, match="command `"):
+        Action(*bad)
+    # out-of-range values are still clipped, not refused
+    clipped = env.limits.clip(Action(np.inf, -5.0, 2.0))
+    assert (clipped.P_d, clipped.f, clipped.D) == (env.limits.P_max, env.limits.f_min,
+                                                   env.limits.D_max)

@@ -79,7 +79,8 @@ def test_limits_clip_bounds_and_rate():
     lim = ActuatorLimits(P_max=0.3, f_min=2.0, f_max=20.0, D_min=0.1, D_max=0.9, rate_P_d=0.1,
                          rate_f=5.0, rate_D=0.2)
     a = lim.apply(Action(1.0, 50.0, 0.99), Action(0.0, 10.0, 0.5), dt=0.5)
-    assert a == Action(pytest.approx(0.05), pytest.approx(12.5), pytest.approx(0.6))
+    assert (a.P_d, a.f, a.D, a.trigger) == (pytest.approx(0.05), pytest.approx(12.5),
+                                            pytest.approx(0.6), None)
     assert lim.clip(Action(-1.0, 0.0, 0.0)) == Action(0.0, 2.0, 0.1)
     with pytest.raises(ParameterError, match="f_min"):
         ActuatorLimits(f_min=30.0, f_max=20.0)

@@ -206,3 +206,46 @@ def test_sliding_without_spring_starts_without_zeno():
     assert r.ledger.residual < 1e-9 * max(1.0, abs(r.ledger.work_excitation))
     first = r.events.to_frame().iloc[0]
     assert first["kind"] == "pwm_off" or first["time"] > 0.0
+
+
+@pytest.mark.parametrize("P_d, f, D, state", [
+    (math.nan, 16.0, 0.5, None), (math.inf, 16.0, 0.5, None), (0.1, math.nan, 0.5, None),
+    (0.1, 0.0, 0.5, None), (0.1, -1.0, 0.5, None), (0.1, math.inf, 0.5, None),
+    (0.1, 16.0, math.nan, None), (0.1, 16.0, 1.0, None), (0.1, 16.0, 2.0, None),
+    (0.1, 16.0, 0.5, [math.nan, 0.0, 0.0, 0.0]), (0.1, 16.0, 0.5, [0.0, 0.0, math.inf, 0.0]),
+])
+@pytest.mark.parametrize("preset", ["case1", "standard"])
+def test_kernel_refuses_inputs_the_api_refuses_at_once(preset, P_d, f, D, state):
+    """A direct kernel call with a non-finite input or f <= 0 returns a status, never hangs.
+
+    (Before the guard a NaN forcing made the zero progression of a switching function's
+    derivative loop for ever: its comparisons with NaN were all false; and f = 0, an
+    infinite first on-phase, made the chunked event search endless.)
+    """
+    p = get_preset(preset).as_array()
+    s0 = np.zeros(4) if state is None else np.array(state)
+    status, n_logged, summary, final = run_exact(
+        p, P_d, f, D, s0, 2, 2, np.empty(0), np.empty((0, 7)), np.empty(0),
+        np.empty(0, dtype=np.int64), np.empty((0, 4)), np.empty((0, 4)), 10_000)
+    assert status == codes.STATUS_INVALID_INPUT and n_logged == 0
+    assert summary[codes.S_EVENTS] == 0
+    assert "non-finite" in codes.STATUS_MESSAGES[status]
+
+
+def test_kernel_refuses_a_non_finite_parameter():
+    p = get_preset("case1").as_array()
+    p[codes.I_K2] = math.nan
+    status = run_exact(p, 0.1, 16.0, 0.5, np.zeros(4), 1, 1, np.empty(0), np.empty((0, 7)),
+                       np.empty(0), np.empty(0, dtype=np.int64), np.empty((0, 4)),
+                       np.empty((0, 4)), 10_000)[0]
+    assert status == codes.STATUS_INVALID_INPUT
+
+
+def test_zero_progressions_end_on_a_non_finite_phase():
+    from vibrocapsule.core.closed_form import BP_ROWS, pure_zeros, pure_zeros_from_phase
+
+    out = np.empty(32)
+    assert pure_zeros(math.nan, 1.0, 1.0, 100.0, 0.0, 1.0, out) == 0
+    bp = np.empty((BP_ROWS, 32))
+    assert pure_zeros_from_phase(math.nan, 0.5, 0.1, 10.0, 0.1, 1.0, 0.0, 1.0, bp) == 0
+    assert pure_zeros_from_phase(0.3, 0.5, 0.1, 10.0, 0.1, 1.0, 0.0, math.nan, bp) == 0

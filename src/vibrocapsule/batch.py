@@ -45,7 +45,7 @@ from .simulation import (
 )
 
 __all__ = ["BatchResult", "event_budgets", "pack_excitations", "pack_parameters",
-           "pack_states", "simulate_many", "valid_runs"]
+           "pack_states", "run_packed", "simulate_many", "valid_runs"]
 
 #: Stroboscopic rows kept by default: the window's ``N_a + 1`` samples.
 STROBE_MODES = ("window", "all", "none")
@@ -350,16 +350,41 @@ def simulate_many(
             f"`strobe` must be one of {', '.join(STROBE_MODES)} or an integer in "
             f"[0, {n_total + 1}]; got {strobe!r}"
         )
-    budgets = event_budgets(p, e[:, 1], n_total)
+    status, summary, final, start, rows = run_packed(p, e, s0, n0, na, first, keep,
+                                                     n_threads=n_threads)
+    return _assemble_many(p, e, s0, n0, na, status, summary, final, start, rows, first)
+
+
+def run_packed(p: np.ndarray, e: np.ndarray, s0: np.ndarray, n0: int, na: int,
+               strobe_first: int, n_keep: int, *, n_threads: int | None = None) -> tuple:
+    """The compiled call of :func:`simulate_many` on packed, already valid tables.
+
+    ``p`` (N, 13), ``e`` (N, 3) and ``s0`` (N, 4) are C-contiguous float64 tables whose
+    every row meets the field constraints (as :func:`pack_parameters`,
+    :func:`pack_excitations` and :func:`pack_states` return them); nothing is checked
+    here. For callers that check their inputs once and then run many small batches
+    (the vector environment: its plants are validated parameter sets and its actions
+    are clipped to the actuator limits), where the checks and the indices of
+    :func:`simulate_many` would cost more than the runs.
+
+    Returns
+    -------
+    status, summary, final, window_start, strobe : ndarray
+        The kernel's status codes ``(N,)``, summaries ``(N, N_SUMMARY)``, end states and
+        states at ``N_0 T`` ``(N, 4)``, and stroboscopic rows ``(N, n_keep, 4)`` from
+        period ``strobe_first`` on (non-finite end states reported as zeros).
+    """
+    n = p.shape[0]
+    budgets = event_budgets(p, e[:, 1], n0 + na)
     summary = np.empty((n, codes.N_SUMMARY))
     final = np.empty((n, 4))
     start = np.empty((n, 4))
     status = np.empty(n, dtype=np.int64)
-    rows = np.empty((n, keep, 4))
+    rows = np.empty((n, n_keep, 4))
     order = _visit_order(n)
-    _call_with_threads(n_threads, run_exact_many, p, e, s0, n0, na, budgets, order, first,
-                       rows, summary, final, start, status)
-    return _assemble_many(p, e, s0, n0, na, status, summary, final, start, rows, first)
+    _call_with_threads(n_threads, run_exact_many, p, e, s0, n0, na, budgets, order,
+                       strobe_first, rows, summary, final, start, status)
+    return status, summary, final, start, rows
 
 
 @functools.lru_cache(maxsize=64)

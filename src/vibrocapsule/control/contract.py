@@ -68,6 +68,14 @@ class Action:
     trigger_level: float | None = None
 
     def __post_init__(self) -> None:
+        for name, unit in (("P_d", " [N]"), ("f", " [Hz]"), ("D", "")):
+            value = getattr(self, name)
+            number = isinstance(value, (int, float, np.integer, np.floating)) \
+                and not isinstance(value, bool)
+            if not number or math.isnan(value):
+                # a command out of range is clipped to the limits; NaN has no meaning
+                raise ParameterError(f"command `{name}` must be a number{unit} (values "
+                                     f"beyond the actuator limits are clipped); got {value!r}")
         if self.trigger is not None and self.trigger not in TRIGGERS:
             raise ParameterError(f"unknown trigger {self.trigger!r}; valid triggers are "
                                  f"{', '.join(TRIGGERS)}")

@@ -34,7 +34,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space, iterate
 
-from ..batch import simulate_many
+from ..batch import run_packed
 from ..errors import ParameterError
 from .env import CapsuleEnv
 
@@ -197,11 +197,13 @@ class CapsuleVectorEnv(VectorEnv):
                                                                          strict=True)])
         e = np.array([(a.P_d, a.f, a.D) for _, a in batch])
         s0 = np.array([loop.state for loop in loops])
-        r = simulate_many(p, e, s0, transient_periods=0, periods=k, strobe="window",
-                          n_threads=self.n_threads)
+        # valid by construction (validated plants, actions clipped to the limits, finite
+        # states: a non-finite one ends its loop), so the kernel call without the checks
+        status, summary, final, _, strobe = run_packed(
+            np.ascontiguousarray(p, dtype=float), np.ascontiguousarray(e, dtype=float),
+            np.ascontiguousarray(s0, dtype=float), 0, k, 0, k + 1, n_threads=self.n_threads)
         for j, (loop, (_, a)) in enumerate(zip(loops, batch, strict=True)):
-            loop.record_segment(a, k, int(r.kernel_status[j]), r.summary[j],
-                                r.final_state[j], r.strobe[j])
+            loop.record_segment(a, k, int(status[j]), summary[j], final[j], strobe[j])
             loop.end_step(a)
 
     def _merge_infos(self, env_infos: list, finals: list) -> dict:

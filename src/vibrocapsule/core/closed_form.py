@@ -106,7 +106,7 @@ def pure_zeros(P, Q, sigma, q, lo, hi, out) -> int:
         k = math.ceil((w * lo - theta - _HALF_PI) / math.pi)
         while n < out.shape[0]:
             t = (theta + _HALF_PI + k * math.pi) / w
-            if t >= hi:
+            if not t < hi:  # also ends the loop when t is NaN (a non-finite phase)
                 break
             if t > lo:
                 out[n] = t
@@ -178,7 +178,7 @@ def pure_zeros_from_phase(theta, sin_theta, cos_theta_w, w, inv_w, sigma, lo, hi
     sign = -1.0 if int(k) & 1 else 1.0  # (-1)^k
     while n < bp.shape[1]:
         t = (theta + _HALF_PI + k * math.pi) * inv_w
-        if t >= hi:
+        if not t < hi:  # also ends the loop when t is NaN (a non-finite phase)
             break
         if t > lo:
             e = math.exp(-sigma * t)

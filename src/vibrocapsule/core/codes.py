@@ -18,6 +18,9 @@ STATUS_ZENO = 2
 STATUS_NONFINITE = 3
 STATUS_ROOT_FAILURE = 4
 STATUS_UNSTABLE = 5  # fixed-step (Euler) solution numerically unstable
+#: The exact kernel was called with inputs the API layer refuses (a direct core call):
+#: not finite, ``f <= 0`` or infinite, or ``D`` outside (0, 1). It returns at once.
+STATUS_INVALID_INPUT = 6
 
 STATUS_MESSAGES = {
     STATUS_OK: "the simulation reached its end time",
@@ -26,6 +29,8 @@ STATUS_MESSAGES = {
     STATUS_NONFINITE: "the state became non-finite",
     STATUS_ROOT_FAILURE: "an event could not be located",
     STATUS_UNSTABLE: "the fixed-step Euler solution is numerically unstable",
+    STATUS_INVALID_INPUT: "the solver kernel was given a non-finite state or parameter, or "
+                          "an excitation outside f > 0, 0 < D < 1",
 }
 
 # ---- event kinds (mode switches)

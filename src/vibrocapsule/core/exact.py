@@ -84,6 +84,7 @@ from .codes import (
     S_XC_WINDOW_END,
     S_XC_WINDOW_START,
     STATUS_EVENT_BUDGET,
+    STATUS_INVALID_INPUT,
     STATUS_NONFINITE,
     STATUS_OK,
     STATUS_ZENO,
@@ -593,6 +594,17 @@ def run_exact_track(
     w_seg = inv_w_seg = 0.0
 
     xm0, xc, vm0, vc = state0[0], state0[1], state0[2], state0[3]
+    # inputs the API layer refuses, reachable only by a direct call: return at once
+    # (an infinite period would make the event search endless, NaN its comparisons void)
+    valid = math.isfinite(P_d) and 0.0 < f < math.inf and 0.0 < D < 1.0
+    for k in range(4):
+        valid = valid and math.isfinite(state0[k])
+    for k in range(p.shape[0]):
+        valid = valid and math.isfinite(p[k])
+    if not valid:
+        state = state0.copy()
+        summary[S_EVENTS] = 0.0
+        return STATUS_INVALID_INPUT, 0, summary, state, seg0, 0.0
     x = xm0 - xc
     v = vm0 - vc
     t = 0.0
