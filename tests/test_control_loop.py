@@ -290,3 +290,15 @@ def test_trigger_levels_are_validated():
     with pytest.raises(ParameterError, match=r"\(-G_3, G_2\]"):
         loop.step(Action(0.2826, 9.0, 0.5, trigger="relative_above",
                          trigger_level=2 * params.G_2))
+
+
+@pytest.mark.parametrize("bad", ["abc", [0.0, 0.0, 0.0], [np.nan, 0.0, 0.0, 0.0], {"X_m": 0}])
+def test_closed_loop_and_environment_refuse_a_bad_initial_state(bad):
+    pytest.importorskip("gymnasium")
+    from vibrocapsule.control.env import CapsuleEnv
+
+    params = get_preset("standard")
+    with pytest.raises(ParameterError, match="`initial_state` must be four finite numbers"):
+        ClosedLoop(params, default_limits(params), initial_state=bad)
+    with pytest.raises(ParameterError, match="`initial_state` must be four finite numbers"):
+        CapsuleEnv(params).reset(seed=0, options={"initial_state": bad})

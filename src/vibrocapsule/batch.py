@@ -40,6 +40,7 @@ from .parameters import EXCITATION_FIELDS, PHYSICAL_FIELDS, CapsuleParameters, P
 from .simulation import (
     DEFAULT_PERIODS,
     DEFAULT_TRANSIENT_PERIODS,
+    as_states,
     check_count,
     event_budgets,
 )
@@ -261,26 +262,14 @@ def _broadcast(table: np.ndarray, n: int, what: str) -> np.ndarray:
 def pack_states(initial_states, n: int | None = None) -> np.ndarray:
     """Initial states as a validated ``(N, 4)`` array of ``(X_m, X_c, V_m, V_c)`` [SI].
 
-    ``initial_states`` is one state (4 numbers) or ``N`` of them; ``None`` is rest.
-    With ``n``, a single state (or ``None``) is broadcast to ``n`` rows and any other
-    number of rows than 1 or ``n`` is refused. Raises :class:`ParameterError` for
-    anything but finite numbers in rows of four.
+    :func:`~vibrocapsule.simulation.as_states` (the rule: finite rows of four; ``None``
+    is rest); with ``n``, a single state is broadcast to ``n`` rows and any other
+    number of rows than 1 or ``n`` is refused.
     """
-    if initial_states is None:
-        return np.zeros((1 if n is None else n, 4))
-    what = ("`initial_states` must be finite (X_m, X_c, V_m, V_c) rows [m, m, m/s, m/s], "
-            "shape (4,) or (N, 4)")
-    try:
-        s = np.asarray(initial_states, dtype=float)
-    except (TypeError, ValueError):
-        raise ParameterError(f"{what}; got {type(initial_states).__name__} "
-                             f"{str(initial_states)[:40]!r}") from None
-    if s.ndim == 1:
-        s = s.reshape(1, -1)
-    if s.ndim != 2 or s.shape[1] != 4 or not np.all(np.isfinite(s)):
-        raise ParameterError(f"{what}; got shape {np.shape(initial_states)}"
-                             + ("" if s.ndim != 2 or s.shape[1] != 4 else ", not all finite"))
-    return np.ascontiguousarray(s if n is None else _broadcast(s, n, "initial_states"))
+    s = as_states(initial_states)
+    if n is None:
+        return s
+    return np.ascontiguousarray(_broadcast(s, n, "initial_states"))
 
 
 # --------------------------------------------------------------------------- run

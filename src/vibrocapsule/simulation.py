@@ -234,16 +234,50 @@ def check_count(name: str, value, minimum: int) -> int:
     return int(value)
 
 
-def as_state(initial_state) -> np.ndarray:
+def as_states(initial_states, name: str = "initial_states") -> np.ndarray:
+    """Initial states as a ``(N, 4)`` float array (:func:`as_state` for exactly one).
+
+    Four numbers are one state, ``N`` rows of four are ``N`` states; every value must
+    be finite. ``None`` is rest (one state). Raises :class:`ParameterError` naming
+    ``name`` for text, ragged rows, other shapes and non-finite values.
+    """
+    if initial_states is None:
+        return np.zeros((1, 4))
+    try:
+        s = np.asarray(initial_states, dtype=float)
+    except (TypeError, ValueError):
+        s = None
+    if s is not None and s.ndim == 1:
+        s = s.reshape(1, -1)
+    if s is None or s.ndim != 2 or s.shape[1] != 4 or not np.all(np.isfinite(s)):
+        got = (f"{type(initial_states).__name__} {str(initial_states)[:40]!r}" if s is None
+               else f"shape {np.shape(initial_states)}"
+               + ("" if s.ndim != 2 or s.shape[1] != 4 else ", not all finite"))
+        raise ParameterError(
+            f"`{name}` must be finite (X_m, X_c, V_m, V_c) rows [m, m, m/s, m/s], shape (4,) "
+            f"or (N, 4); got {got}"
+        )
+    return np.ascontiguousarray(s)
+
+
+def as_state(initial_state, name: str = "initial_state") -> np.ndarray:
+    """One initial state ``(X_m, X_c, V_m, V_c)`` as a float array of 4 (``None``: rest).
+
+    The rule of :func:`as_states`, for exactly one state (a ``(4,)``, ``(1, 4)`` or
+    ``(4, 1)`` array).
+    """
     if initial_state is None:
         return np.zeros(4)
-    state = np.asarray(initial_state, dtype=float).reshape(-1)
-    if state.shape != (4,) or not np.all(np.isfinite(state)):
+    try:
+        flat = np.asarray(initial_state, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        flat = None
+    if flat is None or flat.shape != (4,) or not np.all(np.isfinite(flat)):
         raise ParameterError(
-            "`initial_state` must be four finite numbers (X_m, X_c, V_m, V_c) [m, m, m/s, m/s]; "
+            f"`{name}` must be four finite numbers (X_m, X_c, V_m, V_c) [m, m, m/s, m/s]; "
             f"got {initial_state!r}"
         )
-    return state
+    return flat
 
 
 def check_run_inputs(params, excitation, method, transient_periods, periods, initial_state,

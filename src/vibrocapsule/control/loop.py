@@ -27,6 +27,7 @@ from ..errors import ParameterError
 from ..events import EventLog
 from ..metrics import pwm_average_power
 from ..parameters import CapsuleParameters
+from ..simulation import as_state
 from .contract import Action, ActuatorLimits, Observation
 from .plant import ExactPlant
 from .sensors import ControlSensors, SensorReader
@@ -183,11 +184,7 @@ class ClosedLoop:
         self.plant = ExactPlant(params)
         self.reader = SensorReader(sensors, seed)
         self.max_log = int(max_log)
-        state = np.zeros(4) if initial_state is None else \
-            np.asarray(initial_state, dtype=float).reshape(-1).copy()
-        if state.shape != (4,) or not np.all(np.isfinite(state)):
-            raise ParameterError("`initial_state` must be four finite numbers "
-                                 f"(X_m, X_c, V_m, V_c); got {initial_state!r}")
+        state = as_state(initial_state).copy()
         self.action = limits.clip(initial_action or Action(0.0, limits.f_max, 0.5))
         self.state = state
         self.t = 0.0

@@ -218,14 +218,10 @@ def orbit_from_evaluation(problem: OrbitProblem, ev: MapEvaluation, *, residual:
 def settle_state(problem: OrbitProblem, initial_state=None, settle: int = DEFAULT_SETTLE,
                  *, tail: int = 4 * MAX_PERIOD):
     """Simulate ``settle`` periods plus ``tail`` more; return the strobe points ``(n, 3)``."""
+    from ..simulation import as_state
     from .flow import run_periods
 
-    state0 = np.zeros(4) if initial_state is None else np.asarray(initial_state, dtype=float)
-    if state0.shape != (4,) or not np.all(np.isfinite(state0)):
-        from ..errors import ParameterError
-
-        raise ParameterError("`initial_state` must be four finite numbers (X_m, X_c, V_m, V_c)"
-                             f" [m, m, m/s, m/s]; got {initial_state!r}")
+    state0 = as_state(initial_state)
     n = int(settle) + int(tail)
     if n == 0:
         s = state0
