@@ -80,6 +80,22 @@ def test_event_budgets_match_the_single_run_budget():
     assert list(got) == [event_budget(p, e, 100) for p, e in zip(params, exc, strict=True)]
 
 
+def test_the_plants_scalar_budget_is_the_same_number():
+    """The closed loop's per-step budget (no arrays) equals event_budget, for any f and k."""
+    from vibrocapsule.control.plant import ExactPlant
+    from vibrocapsule.simulation import budget_of_rate, stiffest_rate
+
+    rng = np.random.default_rng(3)
+    for p in _cases()[0]:
+        plant = ExactPlant(p)
+        rate = float(stiffest_rate(p.as_array())[0])
+        for f in np.concatenate([rng.uniform(0.5, 40.0, 50), 10.0 ** rng.uniform(-3, 4, 50)]):
+            for k in (1, 2, 7, 1000):
+                want = event_budget(p, PWMExcitation(0.0, float(f), 0.5), k)
+                assert plant._budget(float(f), 0.5, k) == want
+                assert budget_of_rate(rate, float(f), k) == want
+
+
 def test_bad_input_names_field_run_and_range():
     table = pack_parameters([get_preset("case1"), get_preset("standard")])
     table[1, 0] = -1.0  # M_c

@@ -18,8 +18,8 @@ import numpy as np
 from ..core import codes
 from ..core.exact import run_exact
 from ..errors import ParameterError
-from ..parameters import CapsuleParameters, PWMExcitation
-from ..simulation import event_budget
+from ..parameters import CapsuleParameters
+from ..simulation import budget_of_rate, stiffest_rate
 
 #: Events stored per segment before further ones are only counted.
 SEGMENT_LOG_CAPACITY = 4096
@@ -46,16 +46,12 @@ class ExactPlant:
         self.ev_kind = np.empty(log_capacity, dtype=np.int64)
         self.ev_state = np.empty((log_capacity, 4))
         self.strobe = np.zeros((2, 4))
-        self._budget_cache: dict[tuple[float, int], int] = {}
+        self._rate = float(stiffest_rate(self._p)[0])
 
     def _budget(self, f: float, D: float, k: int) -> int:
-        key = (f, k)
-        b = self._budget_cache.get(key)
-        if b is None:
-            b = event_budget(self.params, PWMExcitation(P_d=0.0, f=f, D=D), k)
-            if len(self._budget_cache) < 4096:
-                self._budget_cache[key] = b
-        return b
+        """The event budget of ``k`` periods at ``f`` (:func:`~vibrocapsule.simulation.
+        event_budget`'s number; ``f`` and ``D`` come clipped to the actuator limits)."""
+        return budget_of_rate(self._rate, f, k)
 
     def advance(self, state: np.ndarray, P_d: float, f: float, D: float, k: int):
         """Run ``k`` periods of ``(P_d, f, D)`` from ``state`` at a rising edge.

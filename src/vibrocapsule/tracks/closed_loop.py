@@ -28,7 +28,7 @@ from ..core import codes
 from ..core.exact import run_exact_track
 from ..errors import ParameterError
 from ..parameters import CapsuleParameters, PWMExcitation
-from ..simulation import event_budget
+from ..simulation import budget_of_rate, stiffest_rate
 from .track import Track
 from .transit import SEGMENT_COLUMNS, TransitResult, stalled_segments, track_arrays
 
@@ -50,6 +50,7 @@ class TrackPlant:
         self.params = params
         self.track = track
         self._p = params.as_array()
+        self._rate = float(stiffest_rate(self._p)[0])
         self._ends, self._p_f, self._g = track_arrays(params, track)
         self._t_out = np.empty(0)
         self._dense = np.zeros((0, 7))
@@ -72,7 +73,7 @@ class TrackPlant:
         if self.strobe.shape[0] != k + 1:
             self.strobe = np.zeros((k + 1, 4))
         stats = np.zeros((self.track.n_segments, len(SEGMENT_COLUMNS)))
-        budget = event_budget(self.params, PWMExcitation(P_d=0.0, f=f, D=D), k)
+        budget = budget_of_rate(self._rate, f, k)  # event_budget's number, no arrays
         status, n_logged, summary, final, seg, t_end = run_exact_track(
             self._p, P_d, f, D, np.asarray(state, dtype=float), 0, k, self._t_out,
             self._dense, self.ev_time, self.ev_kind, self.ev_state, self.strobe, budget,
