@@ -70,9 +70,11 @@ class Action:
     def __post_init__(self) -> None:
         for name, unit in (("P_d", " [N]"), ("f", " [Hz]"), ("D", "")):
             value = getattr(self, name)
-            number = isinstance(value, (int, float, np.integer, np.floating)) \
-                and not isinstance(value, bool)
-            if not number or math.isnan(value):
+            try:
+                bad = math.isnan(value) or isinstance(value, bool)
+            except TypeError:  # not a number
+                bad = True
+            if bad:
                 # a command out of range is clipped to the limits; NaN has no meaning
                 raise ParameterError(f"command `{name}` must be a number{unit} (values "
                                      f"beyond the actuator limits are clipped); got {value!r}")
