@@ -92,7 +92,7 @@ def test_the_plants_scalar_budget_is_the_same_number():
         for f in np.concatenate([rng.uniform(0.5, 40.0, 50), 10.0 ** rng.uniform(-3, 4, 50)]):
             for k in (1, 2, 7, 1000):
                 want = event_budget(p, PWMExcitation(0.0, float(f), 0.5), k)
-                assert plant._budget(float(f), 0.5, k) == want
+                assert plant._budget(float(f), k) == want
                 assert budget_of_rate(rate, float(f), k) == want
 
 

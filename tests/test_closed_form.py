@@ -128,16 +128,13 @@ def test_damping_integral_closed_form_matches_quadrature(sigma, q, tau):
     assert closed == pytest.approx(0.5 * ref, rel=1e-9)
 
 
-@pytest.mark.parametrize(("sigma", "q", "tau"), [(20.6, 1.2e6, 4e-4), (17.0, 2.6e3, 1e-6),
-                                                 (40.0, -900.0, 5e-3), (5.0, 0.0, 1e-2)])
-def test_damping_integral_of_short_segments_matches_quad(sigma, q, tau):
-    """Short segments use the Taylor series of V_r (oracle: scipy.quad of V_r^2)."""
+def _assert_damping_integral_matches_quad(sigma, q, tau):
+    """damping_integral of V_r = beta + pure(Pv, Qv) against scipy.quad of V_r^2 (1e-12)."""
     from scipy.integrate import quad
 
     from vibrocapsule.core.closed_form import pure_derivative
-    from vibrocapsule.core.exact import TAYLOR_RADIUS, damping_integral
+    from vibrocapsule.core.exact import damping_integral
 
-    assert (sigma + math.sqrt(abs(q))) * tau <= TAYLOR_RADIUS  # the Taylor branch is taken
     P, Q = 1.3e-3, -0.4
     Pv, Qv = pure_derivative(P, Q, sigma, q)
     beta = 2e-3
@@ -148,6 +145,16 @@ def test_damping_integral_of_short_segments_matches_quad(sigma, q, tau):
 
     ref, _ = quad(v2, 0.0, tau, epsabs=0.0, epsrel=1e-13)
     assert got == pytest.approx(0.5 * ref, rel=1e-12)
+
+
+@pytest.mark.parametrize(("sigma", "q", "tau"), [(20.6, 1.2e6, 4e-4), (17.0, 2.6e3, 1e-6),
+                                                 (40.0, -900.0, 5e-3), (5.0, 0.0, 1e-2)])
+def test_damping_integral_of_short_segments_matches_quad(sigma, q, tau):
+    """Short segments use the Taylor series of V_r (oracle: scipy.quad of V_r^2)."""
+    from vibrocapsule.core.exact import TAYLOR_RADIUS
+
+    assert (sigma + math.sqrt(abs(q))) * tau <= TAYLOR_RADIUS  # the Taylor branch is taken
+    _assert_damping_integral_matches_quad(sigma, q, tau)
 
 
 def test_bracketed_root_is_on_the_violated_side_and_tight():
@@ -182,20 +189,8 @@ def test_bracketed_root_converges_across_a_flat_stretch():
 def test_damping_integral_near_critical_damping_matches_quad(sigma, q, tau):
     """Where the closed form cancels (sqrt|q| tau < 0.5) the Taylor series replaces
     Gauss-Legendre up to (sigma + sqrt|q|) tau <= 1 (oracle: scipy.quad of V_r^2)."""
-    from scipy.integrate import quad
-
-    from vibrocapsule.core.closed_form import pure_derivative
-    from vibrocapsule.core.exact import TAYLOR_RADIUS, TAYLOR_RADIUS_MAX, damping_integral
+    from vibrocapsule.core.exact import TAYLOR_RADIUS, TAYLOR_RADIUS_MAX
 
     rq = math.sqrt(abs(q))
     assert rq * tau < 0.5 and TAYLOR_RADIUS < (sigma + rq) * tau <= TAYLOR_RADIUS_MAX
-    P, Q = 1.3e-3, -0.4
-    Pv, Qv = pure_derivative(P, Q, sigma, q)
-    beta = 2e-3
-    got = damping_integral(tau, 0.5, sigma, q, 0.0, beta, 0.0, P, Q, Pv, Qv)
-
-    def v2(t):
-        return (beta + evaluate(t, 0.0, 0.0, 0.0, Pv, Qv, sigma, q)) ** 2
-
-    ref, _ = quad(v2, 0.0, tau, epsabs=0.0, epsrel=1e-13)
-    assert got == pytest.approx(0.5 * ref, rel=1e-12)
+    _assert_damping_integral_matches_quad(sigma, q, tau)

@@ -103,7 +103,7 @@ def test_loop_applies_rate_limit():
 def test_failure_is_data():
     params = get_preset("case1")
     loop = ClosedLoop(params, default_limits(params), k=4)
-    loop.plant._budget = lambda f, D, k: 3  # an event budget that cannot be met
+    loop.plant._budget = lambda f, k: 3  # an event budget that cannot be met
     loop.step(Action(0.2826, 9.0, 0.2))
     r = loop.result()
     assert not r.success and r.status == codes.STATUS_EVENT_BUDGET

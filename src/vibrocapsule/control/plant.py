@@ -48,9 +48,9 @@ class ExactPlant:
         self.strobe = np.zeros((2, 4))
         self._rate = float(stiffest_rate(self._p)[0])
 
-    def _budget(self, f: float, D: float, k: int) -> int:
-        """The event budget of ``k`` periods at ``f`` (:func:`~vibrocapsule.simulation.
-        event_budget`'s number; ``f`` and ``D`` come clipped to the actuator limits)."""
+    def _budget(self, f: float, k: int) -> int:
+        """The event budget of ``k`` periods at ``f`` (the number of
+        :func:`~vibrocapsule.simulation.event_budget`; ``f`` comes clipped to the limits)."""
         return budget_of_rate(self._rate, f, k)
 
     def advance(self, state: np.ndarray, P_d: float, f: float, D: float, k: int):
@@ -69,7 +69,7 @@ class ExactPlant:
         """
         if self.strobe.shape[0] != k + 1:
             self.strobe = np.zeros((k + 1, 4))
-        budget = self._budget(f, D, k)
+        budget = self._budget(f, k)
         status, n_logged, summary, final = run_exact(
             self._p, P_d, f, D, state, 0, k, self._t_out, self._dense, self.ev_time,
             self.ev_kind, self.ev_state, self.strobe, budget,
@@ -120,7 +120,7 @@ class ExactPlant:
             self.strobe = np.zeros((2, 4))
         status, n_logged, _, _ = run_exact(
             p, P_d, f, D, state, 0, 1, self._t_out, self._dense, self.ev_time,
-            self.ev_kind, self.ev_state, self.strobe, self._budget(f, D, 1),
+            self.ev_kind, self.ev_state, self.strobe, self._budget(f, 1),
         )
         if status != codes.STATUS_OK or n_logged == 0:
             return None

@@ -2,9 +2,10 @@
 
 :class:`CapsuleVectorEnv` holds ``num_envs`` :class:`~.env.CapsuleEnv`
 sub-environments (each its own plant, mission supervisor, sensor noise and
-seed) and runs the ``k``-period segments of all of them in one
-:func:`~vibrocapsule.batch.simulate_many` call per step: each environment's
-action becomes its own ``(P_d, f, D)`` row, started from its own exact state.
+seed) and runs the ``k``-period segments of all of them in one compiled call per
+step (:func:`~vibrocapsule.batch.run_packed`, the kernel call of
+:func:`~vibrocapsule.batch.simulate_many`): each environment's action becomes its
+own ``(P_d, f, D)`` row, started from its own exact state.
 Everything else (actuator limits, sensors, rewards, termination, the
 ``info`` dictionaries) is the single environment's own code, so with the same
 seeds and actions it reproduces ``num_envs`` separate :class:`~.env.CapsuleEnv`
@@ -53,7 +54,7 @@ class CapsuleVectorEnv(VectorEnv):
     autoreset_mode : AutoresetMode or str, default ``"NextStep"``
         As :class:`gymnasium.vector.SyncVectorEnv`.
     n_threads : int or None, default 1
-        Threads of :func:`~vibrocapsule.batch.simulate_many` (None: all cores); the
+        Threads of the compiled batch call (None: all cores); the
         results do not depend on it. One by default: a step's kernel work is small
         (one to ``k`` periods per environment, about a tenth of a step's time at
         N = 256, the rest being each environment's own Python), and a parallel
